@@ -1,0 +1,262 @@
+//! The eleven nondimensional parameters of eq. (3)–(7) and their validation.
+
+/// The parameter names, in the one spelling used in configs, code and Parquet columns.
+pub const PARAM_NAMES: [&str; 11] = [
+    "kc1", "t1", "vb", "n0", "xi", "sigma0", "sigma1", "sigma2", "mu_s", "mu_k", "vs",
+];
+
+/// Nondimensional parameters of the controlled LuGre oscillator (eq. 3 and below).
+///
+/// | field | paper | meaning | allowed |
+/// |---|---|---|---|
+/// | `kc1` | K_c1 | delayed-feedback gain | finite (either sign: the sign is a design choice) |
+/// | `t1` | T_1 | feedback delay | ≥ 0 (0 switches the feedback off: x(τ−0) − x = 0) |
+/// | `vb` | v_b | belt velocity | > 0: the sliding equilibrium has vr = vb, and the linearisation of \|vr\| needs vr ≠ 0 |
+/// | `n0` | N_0 | normal load without control | > 0: the block is pressed on the belt |
+/// | `xi` | ξ | damping ratio | ≥ 0 |
+/// | `sigma0` | σ0 | bristle stiffness | > 0: z' divides by σ0 only through z_s = g/σ0 |
+/// | `sigma1` | σ1 | bristle damping | ≥ 0 |
+/// | `sigma2` | σ2 | viscous friction | ≥ 0 |
+/// | `mu_s` | μ_s | static friction coefficient, g(0) | > 0: g(vr) divides z' and must stay positive |
+/// | `mu_k` | μ_k | kinetic friction coefficient, g(∞) | > 0, for the same reason |
+/// | `vs` | v_s | Stribeck velocity | > 0: it divides vr in g |
+///
+/// With μs, μk > 0 the Stribeck curve g stays between them, so g > 0 everywhere.
+/// Every value must be finite.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Params {
+    /// Delayed-feedback gain K_c1.
+    pub kc1: f64,
+    /// Feedback delay T_1.
+    pub t1: f64,
+    /// Belt velocity v_b.
+    pub vb: f64,
+    /// Normal load N_0.
+    pub n0: f64,
+    /// Damping ratio ξ.
+    pub xi: f64,
+    /// Bristle stiffness σ0.
+    pub sigma0: f64,
+    /// Bristle damping σ1.
+    pub sigma1: f64,
+    /// Viscous friction σ2.
+    pub sigma2: f64,
+    /// Static friction coefficient μ_s.
+    pub mu_s: f64,
+    /// Kinetic friction coefficient μ_k.
+    pub mu_k: f64,
+    /// Stribeck velocity v_s.
+    pub vs: f64,
+}
+
+/// A parameter outside its allowed range.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("parameter `{name}` = {value} is out of range: must be {allowed}")]
+pub struct ParamError {
+    /// The parameter's name (see [`PARAM_NAMES`]).
+    pub name: &'static str,
+    /// The offending value.
+    pub value: f64,
+    /// The allowed range, in words (e.g. "finite and > 0").
+    pub allowed: &'static str,
+}
+
+/// An allowed range of one parameter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Range {
+    /// Any finite value.
+    Finite,
+    /// Finite and ≥ 0.
+    NonNegative,
+    /// Finite and > 0.
+    Positive,
+}
+
+impl Range {
+    /// The range in words, as error messages print it.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Range::Finite => "finite",
+            Range::NonNegative => "finite and >= 0",
+            Range::Positive => "finite and > 0",
+        }
+    }
+
+    /// Whether `v` lies in the range.
+    pub fn contains(self, v: f64) -> bool {
+        v.is_finite()
+            && match self {
+                Range::Finite => true,
+                Range::NonNegative => v >= 0.0,
+                Range::Positive => v > 0.0,
+            }
+    }
+}
+
+impl Params {
+    /// The values of the paper's Figs. 3–6: μs 0.3, μk 0.1, vs 0.1, ξ 0.05, n0 1, σ0 100,
+    /// σ1 10, σ2 0; with t1 = 0.75, vb = 0.18 (Fig. 6) and no control (kc1 = 0).
+    pub fn paper() -> Self {
+        Self {
+            kc1: 0.0,
+            t1: 0.75,
+            vb: 0.18,
+            n0: 1.0,
+            xi: 0.05,
+            sigma0: 100.0,
+            sigma1: 10.0,
+            sigma2: 0.0,
+            mu_s: 0.3,
+            mu_k: 0.1,
+            vs: 0.1,
+        }
+    }
+
+    /// The allowed range of each parameter (see the table on [`Params`]).
+    pub fn range_of(name: &str) -> Option<Range> {
+        Some(match name {
+            "kc1" => Range::Finite,
+            "t1" | "xi" | "sigma1" | "sigma2" => Range::NonNegative,
+            "vb" | "n0" | "sigma0" | "mu_s" | "mu_k" | "vs" => Range::Positive,
+            _ => return None,
+        })
+    }
+
+    /// Value of a parameter by name.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        Some(match name {
+            "kc1" => self.kc1,
+            "t1" => self.t1,
+            "vb" => self.vb,
+            "n0" => self.n0,
+            "xi" => self.xi,
+            "sigma0" => self.sigma0,
+            "sigma1" => self.sigma1,
+            "sigma2" => self.sigma2,
+            "mu_s" => self.mu_s,
+            "mu_k" => self.mu_k,
+            "vs" => self.vs,
+            _ => return None,
+        })
+    }
+
+    /// Set a parameter by name; `false` if there is no such parameter (nothing changes).
+    pub fn set(&mut self, name: &str, value: f64) -> bool {
+        let slot = match name {
+            "kc1" => &mut self.kc1,
+            "t1" => &mut self.t1,
+            "vb" => &mut self.vb,
+            "n0" => &mut self.n0,
+            "xi" => &mut self.xi,
+            "sigma0" => &mut self.sigma0,
+            "sigma1" => &mut self.sigma1,
+            "sigma2" => &mut self.sigma2,
+            "mu_s" => &mut self.mu_s,
+            "mu_k" => &mut self.mu_k,
+            "vs" => &mut self.vs,
+            _ => return false,
+        };
+        *slot = value;
+        true
+    }
+
+    /// The values in the order of [`PARAM_NAMES`].
+    pub fn values(&self) -> [f64; 11] {
+        PARAM_NAMES.map(|n| self.get(n).unwrap_or(f64::NAN))
+    }
+
+    /// Check every parameter against its range; the first violation (in the order of
+    /// [`PARAM_NAMES`]) is returned.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for name in PARAM_NAMES {
+            let (Some(range), Some(value)) = (Self::range_of(name), self.get(name)) else {
+                continue;
+            };
+            if !range.contains(value) {
+                return Err(ParamError {
+                    name,
+                    value,
+                    allowed: range.describe(),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `check(field, bad value)`: validation fails and names exactly that field.
+    fn check(name: &str, value: f64, allowed: &str) {
+        let mut p = Params::paper();
+        assert!(p.set(name, value));
+        let e = p.validate().expect_err(name);
+        assert_eq!(e.name, name);
+        assert!(e.value.to_bits() == value.to_bits() || (e.value.is_nan() && value.is_nan()));
+        assert_eq!(e.allowed, allowed);
+        let msg = e.to_string();
+        assert!(msg.contains(name) && msg.contains(allowed), "{msg}");
+    }
+
+    #[test]
+    fn paper_values_are_valid() {
+        assert_eq!(Params::paper().validate(), Ok(()));
+    }
+
+    #[test]
+    fn every_parameter_must_be_finite() {
+        for name in PARAM_NAMES {
+            let allowed = Params::range_of(name).unwrap().describe();
+            check(name, f64::NAN, allowed);
+            check(name, f64::INFINITY, allowed);
+            check(name, f64::NEG_INFINITY, allowed);
+        }
+    }
+
+    #[test]
+    fn positive_parameters_reject_zero_and_negative() {
+        for name in ["vb", "n0", "sigma0", "mu_s", "mu_k", "vs"] {
+            check(name, 0.0, "finite and > 0");
+            check(name, -0.5, "finite and > 0");
+        }
+    }
+
+    #[test]
+    fn non_negative_parameters_reject_negative_and_accept_zero() {
+        for name in ["t1", "xi", "sigma1", "sigma2"] {
+            check(name, -1e-3, "finite and >= 0");
+            let mut p = Params::paper();
+            p.set(name, 0.0);
+            assert_eq!(p.validate(), Ok(()), "{name} = 0 is allowed");
+        }
+    }
+
+    #[test]
+    fn gain_may_take_either_sign() {
+        let mut p = Params::paper();
+        p.kc1 = -3.0;
+        assert_eq!(p.validate(), Ok(()));
+    }
+
+    #[test]
+    fn names_round_trip() {
+        let mut p = Params::paper();
+        for (i, name) in PARAM_NAMES.iter().enumerate() {
+            assert!(p.set(name, i as f64 + 0.5));
+        }
+        assert_eq!(
+            p.values().to_vec(),
+            (0..11).map(|i| i as f64 + 0.5).collect::<Vec<_>>()
+        );
+        assert!(!p.set("nope", 1.0));
+        assert_eq!(p.get("nope"), None);
+    }
+}
