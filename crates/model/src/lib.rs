@@ -33,10 +33,12 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod charts;
 pub mod friction;
 pub mod hopf;
 pub mod linearization;
 mod params;
+pub mod simulation;
 mod system;
 
 pub use params::{PARAM_NAMES, ParamError, Params};
