@@ -1,0 +1,881 @@
+//! The time stepper: Dormand–Prince 5(4) and Rodas4 for `x' = f(t, x(t), x(t − τ_1), …)`.
+//!
+//! * Delayed arguments come from the dense [`History`](crate::history); the step size is
+//!   limited to `h ≤ τ_min`, so every stage's delayed time `t_n + c_i h − τ_k ≤ t_n` lies in
+//!   the already computed solution — no iteration on overlapping stages is needed (the
+//!   "limit the step" strategy of Bellen & Zennaro, *Numerical Methods for DDEs*, §4.1).
+//! * Discontinuities: the initial point `t0` and every switch of the system (see
+//!   [`Integrator::set_system`]) are jump points of a derivative; their propagations
+//!   `t_s + Σ_k n_k τ_k` with `1 ≤ Σ n_k ≤ 5` are breakpoints that steps end on exactly, so no
+//!   step (and no stage's delayed argument) straddles a low-order discontinuity.
+//! * Error control: `err = ‖e / (atol + rtol max(|x_n|, |x_{n+1}|))‖_rms`; Dormand–Prince uses
+//!   Hairer's PI controller (`dopri5`, β = 0.04), Rodas4 the predictive controller of
+//!   Gustafsson (`rodas`).
+//! * Stiffness: Hairer's test `h ρ̂ > 3.25` with `ρ̂ = ‖k7 − k6‖ / ‖x_{n+1} − Y6‖` on 15
+//!   accepted steps (interrupted by 6 non-stiff ones) switches [`Method::Auto`] to Rodas4;
+//!   Rodas4 switches back when `h ρ(J) < 2` on 20 consecutive steps (ρ by power iteration).
+//! * Rodas4 uses the analytic Jacobian `∂f/∂x(t)` of [`DelaySystem::jacobians`]; delayed terms
+//!   are explicit through the history, and `∂f/∂t = Σ_k ∂f/∂x(t−τ_k) · x'(t−τ_k)` (plus a
+//!   difference quotient in `t` when [`Options::explicit_time`] is set).
+
+// Index loops over stages and components read like the tableaux they implement.
+#![allow(clippy::needless_range_loop)]
+
+use crate::history::{History, InitialFunction, dense_value};
+use crate::linalg::{lu_factor, lu_solve};
+use crate::tableau::*;
+use dde::{DelaySystem, Status};
+
+/// Which time stepper.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Method {
+    /// Dormand–Prince while it is not stiffness-limited, Rodas4 while it is.
+    #[default]
+    Auto,
+    /// Dormand–Prince 5(4) only.
+    Explicit,
+    /// Rodas4 only.
+    Rosenbrock,
+}
+
+/// Numerical options, with documented defaults.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Options {
+    /// Relative tolerance (default 1e-6).
+    pub rtol: f64,
+    /// Absolute tolerance (default 1e-9).
+    pub atol: f64,
+    /// Stepper (default [`Method::Auto`]).
+    pub method: Method,
+    /// Budget of accepted plus rejected steps (default 10 000 000).
+    pub max_steps: u64,
+    /// Initial step size; `None` chooses one (Hairer's `hinit`).
+    pub h_init: Option<f64>,
+    /// Largest step (default ∞; steps are also limited to the smallest delay).
+    pub h_max: f64,
+    /// How far back the history must reach (default 0 = the largest delay). Set it to the
+    /// largest delay that any later [`Integrator::set_system`] will bring.
+    pub history_span: f64,
+    /// The right-hand side depends on `t` explicitly (default `false`): Rodas4 then adds a
+    /// difference quotient in `t` to `∂f/∂t` (one more evaluation per step).
+    pub explicit_time: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            rtol: 1e-6,
+            atol: 1e-9,
+            method: Method::Auto,
+            max_steps: 10_000_000,
+            h_init: None,
+            h_max: f64::INFINITY,
+            history_span: 0.0,
+            explicit_time: false,
+        }
+    }
+}
+
+/// Work statistics.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Accepted steps.
+    pub steps: u64,
+    /// Rejected steps.
+    pub rejected: u64,
+    /// Right-hand-side evaluations.
+    pub rhs_evals: u64,
+    /// Jacobian evaluations.
+    pub jac_evals: u64,
+    /// LU factorisations.
+    pub lu_decompositions: u64,
+    /// Accepted Dormand–Prince steps.
+    pub explicit_steps: u64,
+    /// Accepted Rodas4 steps.
+    pub rosenbrock_steps: u64,
+    /// Switches between the two methods.
+    pub switches: u64,
+}
+
+impl Stats {
+    /// Which methods ran: `"explicit"`, `"rosenbrock"`, `"explicit+rosenbrock"` or `"none"`.
+    pub fn methods_used(&self) -> &'static str {
+        match (self.explicit_steps > 0, self.rosenbrock_steps > 0) {
+            (true, true) => "explicit+rosenbrock",
+            (true, false) => "explicit",
+            (false, true) => "rosenbrock",
+            (false, false) => "none",
+        }
+    }
+}
+
+/// One accepted step `[t_prev, t]`, with its dense output, handed to observers.
+pub struct StepView<'a> {
+    /// Start of the step.
+    pub t_prev: f64,
+    /// End of the step.
+    pub t: f64,
+    /// State at `t`.
+    pub y: &'a [f64],
+    /// The method that made the step.
+    pub method: Method,
+    coef: &'a [f64],
+}
+
+impl StepView<'_> {
+    /// State dimension.
+    pub fn dim(&self) -> usize {
+        self.y.len()
+    }
+
+    /// Component `i` of the dense output at `s ∈ [t_prev, t]`.
+    #[inline]
+    pub fn value(&self, s: f64, i: usize) -> f64 {
+        let theta = (s - self.t_prev) / (self.t - self.t_prev);
+        dense_value(self.coef, self.y.len(), i, theta)
+    }
+
+    /// The dense output at `s ∈ [t_prev, t]` into `out`.
+    pub fn eval(&self, s: f64, out: &mut [f64]) {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = self.value(s, i);
+        }
+    }
+
+    /// Component `i` of the derivative of the dense output at `s`.
+    #[inline]
+    pub fn slope(&self, s: f64, i: usize) -> f64 {
+        let h = self.t - self.t_prev;
+        crate::history::dense_slope(self.coef, self.y.len(), i, (s - self.t_prev) / h) / h
+    }
+}
+
+/// All sums `Σ n_k τ_k` with `1 ≤ Σ n_k ≤ order`, sorted and deduplicated.
+pub(crate) fn delay_combinations(delays: &[f64], order: usize) -> Vec<f64> {
+    let mut level = vec![0.0];
+    let mut out = Vec::new();
+    for _ in 0..order {
+        let mut next = Vec::new();
+        for &s in &level {
+            for &tau in delays {
+                next.push(s + tau);
+            }
+        }
+        next.sort_by(f64::total_cmp);
+        next.dedup_by(|a, b| (*a - *b).abs() <= 1e-14 * b.abs().max(1.0));
+        out.extend_from_slice(&next);
+        level = next;
+    }
+    out.sort_by(f64::total_cmp);
+    out.dedup_by(|a, b| (*a - *b).abs() <= 1e-14 * b.abs().max(1.0));
+    out
+}
+
+/// How a trial step ended.
+enum Trial {
+    Accepted,
+    Rejected,
+    NotFinite,
+}
+
+/// A DDE integrator that can be advanced piecewise and given a new system at a switch time.
+///
+/// ```
+/// use integrator::{InitialFunction, Integrator, Options};
+/// use dde::{LinearDde, Matrix, Status};
+/// // x' = −x(t − 1), x = 1 on [−1, 0]; on [0, 1] the exact solution is 1 − t.
+/// let sys = LinearDde::new(Matrix::zeros(1), vec![(1.0, Matrix::from_rows(&[&[-1.0]]))]).unwrap();
+/// let mut it = Integrator::new(sys, 0.0, InitialFunction::Constant(vec![1.0]), Options::default());
+/// assert_eq!(it.advance_to(1.0, &mut |_| {}), Status::Ok);
+/// assert!((it.state()[0] - 0.0).abs() < 1e-12);
+/// ```
+pub struct Integrator<S: DelaySystem> {
+    sys: S,
+    opts: Options,
+    d: usize,
+    delays: Vec<f64>,
+    mask: Vec<bool>,
+    tau_min: f64,
+    span: f64,
+    t: f64,
+    y: Vec<f64>,
+    f: Vec<f64>,
+    f_valid: bool,
+    h: f64,
+    history: History,
+    breakpoints: Vec<f64>,
+    bp_next: usize,
+    mode: Method,
+    status: Status,
+    stats: Stats,
+    // controller state
+    facold: f64,
+    last_rejected: bool,
+    ro_first: bool,
+    ro_hacc: f64,
+    ro_erracc: f64,
+    iasti: u32,
+    nonsti: u32,
+    calm: u32,
+    // scratch
+    k: Vec<Vec<f64>>,
+    ytmp: Vec<f64>,
+    y1: Vec<f64>,
+    xd: Vec<f64>,
+    hist_tmp: Vec<f64>,
+    dense: Vec<f64>,
+    jx: Vec<f64>,
+    jd: Vec<f64>,
+    lu: Vec<f64>,
+    piv: Vec<usize>,
+    dfdt: Vec<f64>,
+}
+
+impl<S: DelaySystem> Integrator<S> {
+    /// Start at `t0` from the initial function `initial` (the state is `φ(t0)`).
+    pub fn new(sys: S, t0: f64, initial: InitialFunction, opts: Options) -> Self {
+        let d = sys.dim();
+        let mut y = vec![0.0; d];
+        initial.eval(t0, &mut y);
+        let mode = match opts.method {
+            Method::Rosenbrock => Method::Rosenbrock,
+            _ => Method::Explicit,
+        };
+        let mut it = Self {
+            d,
+            delays: Vec::new(),
+            mask: Vec::new(),
+            tau_min: f64::INFINITY,
+            span: 0.0,
+            t: t0,
+            y,
+            f: vec![0.0; d],
+            f_valid: false,
+            h: opts.h_init.unwrap_or(0.0),
+            history: History::new(d, t0, initial),
+            breakpoints: Vec::new(),
+            bp_next: 0,
+            mode,
+            status: Status::Ok,
+            stats: Stats::default(),
+            facold: 1e-4,
+            last_rejected: false,
+            ro_first: true,
+            ro_hacc: 0.0,
+            ro_erracc: 1.0,
+            iasti: 0,
+            nonsti: 0,
+            calm: 0,
+            k: vec![vec![0.0; d]; 7],
+            ytmp: vec![0.0; d],
+            y1: vec![0.0; d],
+            xd: Vec::new(),
+            hist_tmp: vec![0.0; d],
+            dense: vec![0.0; 5 * d],
+            jx: vec![0.0; d * d],
+            jd: Vec::new(),
+            lu: vec![0.0; d * d],
+            piv: vec![0; d],
+            dfdt: vec![0.0; d],
+            sys,
+            opts,
+        };
+        if !it.y.iter().all(|v| v.is_finite()) {
+            it.status = Status::NotFinite { t: t0 };
+        }
+        it.install_system_shape();
+        it.add_discontinuity(t0);
+        it
+    }
+
+    fn install_system_shape(&mut self) {
+        let d = self.d;
+        self.delays = self.sys.delays().to_vec();
+        self.mask = self.sys.delayed_components();
+        self.tau_min = self.delays.iter().copied().fold(f64::INFINITY, f64::min);
+        let tau_max = self.delays.iter().copied().fold(0.0, f64::max);
+        self.span = self.span.max(tau_max).max(self.opts.history_span);
+        self.xd = vec![0.0; self.delays.len() * d];
+        self.jd = vec![0.0; self.delays.len() * d * d];
+    }
+
+    /// Replace the system from the current time on (a parameter switch). The switch time is a
+    /// discontinuity of the derivative; it and its propagations by the new delays become
+    /// breakpoints. The dimension must stay the same.
+    pub fn set_system(&mut self, sys: S) {
+        if sys.dim() != self.d {
+            self.status = Status::NoConvergence {
+                what: format!(
+                    "set_system: dimension changed from {} to {}",
+                    self.d,
+                    sys.dim()
+                ),
+            };
+            return;
+        }
+        self.sys = sys;
+        self.install_system_shape();
+        self.f_valid = false;
+        self.iasti = 0;
+        self.nonsti = 0;
+        self.ro_first = true;
+        let t = self.t;
+        self.add_discontinuity(t);
+    }
+
+    /// Declare a derivative discontinuity at `s` (e.g. of the initial function): `s` and its
+    /// propagations `s + Σ n_k τ_k` (`Σ n_k ≤ 5`) become breakpoints.
+    pub fn add_discontinuity(&mut self, s: f64) {
+        let mut new: Vec<f64> = delay_combinations(&self.delays, 5)
+            .into_iter()
+            .map(|c| s + c)
+            .collect();
+        new.push(s);
+        let t = self.t;
+        let mut all: Vec<f64> = self.breakpoints[self.bp_next..]
+            .iter()
+            .copied()
+            .chain(new)
+            .filter(|&b| b > t)
+            .collect();
+        all.sort_by(f64::total_cmp);
+        all.dedup_by(|a, b| (*a - *b).abs() <= 4.0 * f64::EPSILON * b.abs().max(1.0));
+        self.breakpoints = all;
+        self.bp_next = 0;
+    }
+
+    /// The system in use.
+    pub fn system(&self) -> &S {
+        &self.sys
+    }
+
+    /// Current time.
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// Current state.
+    pub fn state(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// The status so far (a failure is sticky: later calls do nothing).
+    pub fn status(&self) -> &Status {
+        &self.status
+    }
+
+    /// Work statistics so far.
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+
+    /// The method currently stepping.
+    pub fn current_method(&self) -> Method {
+        self.mode
+    }
+
+    /// Number of steps held in the history ring buffer.
+    pub fn history_len(&self) -> usize {
+        self.history.len()
+    }
+
+    /// The solution at `s` in `[t − span, t]` (or the initial function before `t0`).
+    pub fn history_at(&mut self, s: f64, out: &mut [f64]) {
+        self.history.eval(s, None, out);
+    }
+
+    /// Samples of the history over `[t − back, t]`: per step the nodes θ = 0, ¼, ½, ¾, plus the
+    /// final point (quartic interpolation through each group of five reproduces the dense
+    /// output). Times are absolute.
+    pub fn history_samples(&self, back: f64) -> (Vec<f64>, Vec<Vec<f64>>) {
+        self.history.samples(self.t - back)
+    }
+
+    #[inline]
+    fn delayed_at(&mut self, s: f64) {
+        let d = self.d;
+        for k in 0..self.delays.len() {
+            let tk = s - self.delays[k];
+            self.history
+                .eval(tk, Some(&self.mask), &mut self.xd[k * d..(k + 1) * d]);
+        }
+    }
+
+    #[inline]
+    fn eval_rhs(&mut self, s: f64, which: Vec2) {
+        self.delayed_at(s);
+        self.stats.rhs_evals += 1;
+        let (x, out) = match which {
+            Vec2::YtoF => (&self.y, &mut self.f),
+            Vec2::TmpToK(i) => (&self.ytmp, &mut self.k[i]),
+            Vec2::Y1ToK(i) => (&self.y1, &mut self.k[i]),
+        };
+        self.sys.rhs(s, x, &self.xd, out);
+    }
+
+    fn weighted_norm(&self, e: &[f64]) -> f64 {
+        let mut s = 0.0;
+        for i in 0..self.d {
+            let sc = self.opts.atol + self.opts.rtol * self.y[i].abs().max(self.y1[i].abs());
+            let r = e[i] / sc;
+            s += r * r;
+        }
+        (s / self.d as f64).sqrt()
+    }
+
+    fn initial_step(&mut self) -> f64 {
+        let d = self.d;
+        let (mut dnf, mut dny) = (0.0, 0.0);
+        for i in 0..d {
+            let sc = self.opts.atol + self.opts.rtol * self.y[i].abs();
+            dnf += (self.f[i] / sc).powi(2);
+            dny += (self.y[i] / sc).powi(2);
+        }
+        let cap = self.opts.h_max.min(self.tau_min);
+        let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
+            1e-6
+        } else {
+            0.01 * (dny / dnf).sqrt()
+        };
+        h = h.min(cap);
+        for i in 0..d {
+            self.ytmp[i] = self.y[i] + h * self.f[i];
+        }
+        let s = self.t + h;
+        self.eval_rhs(s, Vec2::TmpToK(1));
+        let mut der2 = 0.0;
+        for i in 0..d {
+            let sc = self.opts.atol + self.opts.rtol * self.y[i].abs();
+            der2 += ((self.k[1][i] - self.f[i]) / sc).powi(2);
+        }
+        let der2 = der2.sqrt() / h;
+        let der12 = der2.max(dnf.sqrt());
+        let h1 = if der12 <= 1e-15 {
+            (h * 1e-3).max(1e-6)
+        } else {
+            (0.01 / der12).powf(0.2)
+        };
+        (100.0 * h).min(h1).min(cap)
+    }
+
+    /// Integrate up to `t_end` exactly, calling `observer` after every accepted step.
+    /// Returns the status (also kept in [`Integrator::status`]).
+    pub fn advance_to(&mut self, t_end: f64, observer: &mut dyn FnMut(&StepView)) -> Status {
+        if !self.status.is_ok() {
+            return self.status.clone();
+        }
+        if !t_end.is_finite() {
+            self.status = Status::NoConvergence {
+                what: format!("advance_to: end time {t_end} is not finite"),
+            };
+            return self.status.clone();
+        }
+        if !self.f_valid {
+            let t = self.t;
+            self.eval_rhs(t, Vec2::YtoF);
+            if !self.f.iter().all(|v| v.is_finite()) {
+                self.status = Status::NotFinite { t };
+                return self.status.clone();
+            }
+            self.f_valid = true;
+        }
+        if self.h.is_nan() || self.h <= 0.0 {
+            self.h = self.initial_step();
+        }
+        let mut nonfinite_streak = false;
+        while self.t < t_end {
+            if self.stats.steps + self.stats.rejected >= self.opts.max_steps {
+                self.status = Status::MaxSteps {
+                    t: self.t,
+                    max_steps: self.opts.max_steps,
+                };
+                break;
+            }
+            while self.bp_next < self.breakpoints.len() && self.breakpoints[self.bp_next] <= self.t
+            {
+                self.bp_next += 1;
+            }
+            let mut stop = t_end;
+            if let Some(&b) = self.breakpoints.get(self.bp_next) {
+                stop = stop.min(b);
+            }
+            let cap = self.opts.h_max.min(self.tau_min);
+            let mut h = self.h.min(cap);
+            let rem = stop - self.t;
+            let hit = rem <= 1.1 * h && rem <= cap;
+            if hit {
+                h = rem;
+            }
+            let hmin = 16.0 * f64::EPSILON * self.t.abs().max(1.0);
+            if h < hmin || !h.is_finite() {
+                self.status = if nonfinite_streak {
+                    Status::NotFinite { t: self.t }
+                } else {
+                    Status::StepTooSmall { t: self.t, h }
+                };
+                break;
+            }
+            let trial = match self.mode {
+                Method::Rosenbrock => self.rosenbrock_step(h),
+                _ => self.dopri_step(h),
+            };
+            match trial {
+                Trial::Accepted => {
+                    nonfinite_streak = false;
+                    let t_prev = self.t;
+                    let t_new = if hit { stop } else { self.t + h };
+                    self.history
+                        .push(t_prev, t_new - t_prev, &self.dense, self.span);
+                    std::mem::swap(&mut self.y, &mut self.y1);
+                    self.t = t_new;
+                    self.stats.steps += 1;
+                    let view = StepView {
+                        t_prev,
+                        t: t_new,
+                        y: &self.y,
+                        method: self.mode,
+                        coef: &self.dense,
+                    };
+                    observer(&view);
+                    if self.mode == Method::Rosenbrock {
+                        self.stats.rosenbrock_steps += 1;
+                        // FSAL for Rodas4: f at the new point.
+                        let t = self.t;
+                        self.eval_rhs(t, Vec2::YtoF);
+                        self.maybe_leave_rosenbrock();
+                    } else {
+                        self.stats.explicit_steps += 1;
+                        std::mem::swap(&mut self.f, &mut self.k[6]);
+                    }
+                    self.f_valid = true;
+                    if !self.f.iter().all(|v| v.is_finite()) {
+                        self.status = Status::NotFinite { t: self.t };
+                        break;
+                    }
+                }
+                Trial::Rejected => {
+                    nonfinite_streak = false;
+                    self.stats.rejected += 1;
+                }
+                Trial::NotFinite => {
+                    nonfinite_streak = true;
+                    self.stats.rejected += 1;
+                    self.h = h * 0.1;
+                    self.last_rejected = true;
+                }
+            }
+        }
+        self.status.clone()
+    }
+
+    /// One Dormand–Prince trial step of size `h` from `(t, y)`; on acceptance `y1`, `k[6]`
+    /// (= f(y1)) and the dense coefficients are set and `self.h` is the next step.
+    fn dopri_step(&mut self, h: f64) -> Trial {
+        let d = self.d;
+        let t = self.t;
+        self.k[0].copy_from_slice(&self.f);
+        let rows: [&[f64]; 5] = [&[DP_A21], &DP_A3, &DP_A4, &DP_A5, &DP_A6];
+        for (s, row) in rows.iter().enumerate() {
+            for i in 0..d {
+                let mut acc = 0.0;
+                for (j, a) in row.iter().enumerate() {
+                    acc += a * self.k[j][i];
+                }
+                self.ytmp[i] = self.y[i] + h * acc;
+            }
+            self.eval_rhs(t + DP_C[s + 1] * h, Vec2::TmpToK(s + 1));
+        }
+        // ytmp now holds Y6 (the stage-6 input), kept for the stiffness test.
+        for i in 0..d {
+            let mut acc = 0.0;
+            for j in 0..6 {
+                acc += DP_B[j] * self.k[j][i];
+            }
+            self.y1[i] = self.y[i] + h * acc;
+        }
+        self.eval_rhs(t + h, Vec2::Y1ToK(6));
+        let mut e = [0.0f64; 16];
+        let mut evec = vec![0.0; d];
+        let e_slice: &mut [f64] = if d <= 16 { &mut e[..d] } else { &mut evec };
+        for (i, ei) in e_slice.iter_mut().enumerate() {
+            let mut acc = 0.0;
+            for j in 0..7 {
+                acc += DP_E[j] * self.k[j][i];
+            }
+            *ei = h * acc;
+        }
+        let err = self.weighted_norm(e_slice);
+        if !err.is_finite() || !self.y1.iter().all(|v| v.is_finite()) {
+            return Trial::NotFinite;
+        }
+        const BETA: f64 = 0.04;
+        const SAFE: f64 = 0.9;
+        let expo1 = 0.2 - BETA * 0.75;
+        let fac11 = err.powf(expo1);
+        if err <= 1.0 {
+            let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(0.1, 5.0);
+            let mut hnew = h / fac;
+            if self.last_rejected {
+                hnew = hnew.min(h);
+            }
+            self.facold = err.max(1e-4);
+            self.last_rejected = false;
+            // dense output (contd5)
+            for i in 0..d {
+                let ydiff = self.y1[i] - self.y[i];
+                let bspl = h * self.k[0][i] - ydiff;
+                self.dense[i] = self.y[i];
+                self.dense[d + i] = ydiff;
+                self.dense[2 * d + i] = bspl;
+                self.dense[3 * d + i] = ydiff - h * self.k[6][i] - bspl;
+                let mut acc = 0.0;
+                for j in 0..7 {
+                    acc += DP_D[j] * self.k[j][i];
+                }
+                self.dense[4 * d + i] = h * acc;
+            }
+            // Hairer's stiffness detection
+            if self.opts.method == Method::Auto {
+                let (mut num, mut den) = (0.0, 0.0);
+                for i in 0..d {
+                    num += (self.k[6][i] - self.k[5][i]).powi(2);
+                    den += (self.y1[i] - self.ytmp[i]).powi(2);
+                }
+                if den > 0.0 {
+                    let hlamb = h * (num / den).sqrt();
+                    if hlamb > 3.25 {
+                        self.nonsti = 0;
+                        self.iasti += 1;
+                        if self.iasti >= 15 {
+                            self.mode = Method::Rosenbrock;
+                            self.stats.switches += 1;
+                            self.iasti = 0;
+                            self.calm = 0;
+                            self.ro_first = true;
+                        }
+                    } else {
+                        self.nonsti += 1;
+                        if self.nonsti >= 6 {
+                            self.iasti = 0;
+                        }
+                    }
+                }
+            }
+            self.h = hnew;
+            Trial::Accepted
+        } else {
+            self.h = h / (fac11 / SAFE).min(5.0);
+            self.last_rejected = true;
+            Trial::Rejected
+        }
+    }
+
+    /// One Rodas4 trial step; same contract as [`Self::dopri_step`] (`f` is refreshed by the
+    /// caller after acceptance).
+    fn rosenbrock_step(&mut self, h: f64) -> Trial {
+        let d = self.d;
+        let t = self.t;
+        // Jacobians at (t, y, x(t − τ)) and ∂f/∂t through the history.
+        self.delayed_at(t);
+        self.sys
+            .jacobians(t, &self.y, &self.xd, &mut self.jx, &mut self.jd);
+        self.stats.jac_evals += 1;
+        self.dfdt.fill(0.0);
+        for k in 0..self.delays.len() {
+            let s = t - self.delays[k];
+            self.history.eval_derivative(s, &mut self.hist_tmp);
+            for i in 0..d {
+                let mut acc = 0.0;
+                for j in 0..d {
+                    acc += self.jd[k * d * d + i * d + j] * self.hist_tmp[j];
+                }
+                self.dfdt[i] += acc;
+            }
+        }
+        if self.opts.explicit_time {
+            let dt = f64::EPSILON.sqrt() * t.abs().max(1.0);
+            self.ytmp.copy_from_slice(&self.y);
+            self.delayed_at(t);
+            self.stats.rhs_evals += 1;
+            self.sys.rhs(t + dt, &self.ytmp, &self.xd, &mut self.k[6]);
+            for i in 0..d {
+                self.dfdt[i] += (self.k[6][i] - self.f[i]) / dt;
+            }
+        }
+        let fac0 = 1.0 / (RO_GAMMA * h);
+        for i in 0..d {
+            for j in 0..d {
+                self.lu[i * d + j] = -self.jx[i * d + j];
+            }
+            self.lu[i * d + i] += fac0;
+        }
+        self.stats.lu_decompositions += 1;
+        if !lu_factor(d, &mut self.lu, &mut self.piv) {
+            return Trial::NotFinite;
+        }
+        // g_i are stored in k[0..6].
+        // stage 1
+        for i in 0..d {
+            self.k[0][i] = self.f[i] + h * RO_D[0] * self.dfdt[i];
+        }
+        lu_solve(d, &self.lu, &self.piv, &mut self.k[0]);
+        let a_rows: [&[f64]; 4] = [&[RO_A21], &RO_A3, &RO_A4, &RO_A5];
+        let c_rows: [&[f64]; 5] = [&[RO_C21], &RO_C3, &RO_C4, &RO_C5, &RO_C6];
+        for s in 1..6 {
+            // stage input Y_s
+            if s < 5 {
+                let row = a_rows[s - 1];
+                for i in 0..d {
+                    let mut acc = self.y[i];
+                    for (j, a) in row.iter().enumerate() {
+                        acc += a * self.k[j][i];
+                    }
+                    self.ytmp[i] = acc;
+                }
+            } else {
+                for i in 0..d {
+                    self.ytmp[i] += self.k[4][i];
+                }
+            }
+            self.eval_rhs(t + RO_C[s] * h, Vec2::TmpToK(s));
+            let crow = c_rows[s - 1];
+            let dcoef = if s < 4 { RO_D[s] } else { 0.0 };
+            for i in 0..d {
+                let mut acc = 0.0;
+                for (j, c) in crow.iter().enumerate() {
+                    acc += c * self.k[j][i];
+                }
+                self.k[s][i] += acc / h + h * dcoef * self.dfdt[i];
+            }
+            lu_solve(d, &self.lu, &self.piv, &mut self.k[s]);
+        }
+        for i in 0..d {
+            self.y1[i] = self.ytmp[i] + self.k[5][i];
+        }
+        let err_vec = self.k[5].clone();
+        let err = self.weighted_norm(&err_vec);
+        if !err.is_finite() || !self.y1.iter().all(|v| v.is_finite()) {
+            return Trial::NotFinite;
+        }
+        let fac = (err.powf(0.25) / 0.9).clamp(1.0 / 6.0, 5.0);
+        let mut hnew = h / fac;
+        if err <= 1.0 {
+            if !self.ro_first {
+                let facgus = (self.ro_hacc / h * (err * err / self.ro_erracc).powf(0.25) / 0.9)
+                    .clamp(1.0 / 6.0, 5.0);
+                hnew = h / fac.max(facgus);
+            }
+            self.ro_first = false;
+            self.ro_hacc = h;
+            self.ro_erracc = err.max(1e-2);
+            if self.last_rejected {
+                hnew = hnew.min(h);
+            }
+            self.last_rejected = false;
+            for i in 0..d {
+                let mut q3 = 0.0;
+                let mut q4 = 0.0;
+                for j in 0..5 {
+                    q3 += RO_D2[j] * self.k[j][i];
+                    q4 += RO_D3[j] * self.k[j][i];
+                }
+                self.dense[i] = self.y[i];
+                self.dense[d + i] = self.y1[i] - self.y[i];
+                self.dense[2 * d + i] = q3;
+                self.dense[3 * d + i] = q4;
+                self.dense[4 * d + i] = 0.0;
+            }
+            self.h = hnew;
+            Trial::Accepted
+        } else {
+            self.h = hnew;
+            self.last_rejected = true;
+            Trial::Rejected
+        }
+    }
+
+    /// In [`Method::Auto`], go back to Dormand–Prince when `h ρ(J) < 2` on 20 steps in a row.
+    fn maybe_leave_rosenbrock(&mut self) {
+        if self.opts.method != Method::Auto {
+            return;
+        }
+        let rho = spectral_radius_estimate(self.d, &self.jx);
+        if self.h * rho < 2.0 {
+            self.calm += 1;
+            if self.calm >= 20 {
+                self.mode = Method::Explicit;
+                self.stats.switches += 1;
+                self.calm = 0;
+                self.iasti = 0;
+                self.nonsti = 0;
+                self.facold = 1e-4;
+            }
+        } else {
+            self.calm = 0;
+        }
+    }
+}
+
+/// Which vectors `eval_rhs` reads and writes.
+#[derive(Clone, Copy)]
+enum Vec2 {
+    YtoF,
+    TmpToK(usize),
+    Y1ToK(usize),
+}
+
+/// `ρ(J) ≈ (Π_m ‖J v_m‖)^{1/8}` over the normalised power iterates `v_m`, m = 9..16
+/// (Gelfand's formula after 8 warm-up iterations).
+fn spectral_radius_estimate(d: usize, j: &[f64]) -> f64 {
+    const M: usize = 16;
+    let mut v = vec![1.0 / (d as f64).sqrt(); d];
+    let mut w = vec![0.0; d];
+    let mut log_growth = 0.0;
+    for m in 0..M {
+        for i in 0..d {
+            w[i] = (0..d).map(|k| j[i * d + k] * v[k]).sum();
+        }
+        let n = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if n == 0.0 {
+            return 0.0;
+        }
+        if !n.is_finite() {
+            return f64::INFINITY;
+        }
+        if m >= M / 2 {
+            log_growth += n.ln();
+        }
+        for i in 0..d {
+            v[i] = w[i] / n;
+        }
+    }
+    (log_growth / (M / 2) as f64).exp()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn combinations_of_one_delay_are_its_multiples() {
+        let c = delay_combinations(&[0.75], 5);
+        assert_eq!(c.len(), 5);
+        for (k, v) in c.iter().enumerate() {
+            assert!((v - 0.75 * (k + 1) as f64).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn combinations_of_two_delays() {
+        // sums n1 + 2 n2 with 1 ≤ n1 + n2 ≤ 2: 1, 2, 3, 4 (2 = 1+1 = 2·1 once)
+        let c = delay_combinations(&[1.0, 2.0], 2);
+        assert_eq!(c, vec![1.0, 2.0, 3.0, 4.0]);
+    }
+
+    #[test]
+    fn spectral_radius_of_a_diagonal_matrix() {
+        let j = [-170.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -0.5];
+        let r = spectral_radius_estimate(3, &j);
+        assert!((r - 170.0).abs() < 0.5, "{r}");
+    }
+}

@@ -1,0 +1,249 @@
+//! Stiffness switching, failures as values, bounded history, decay rates against the
+//! Lambert-W root, and work statistics (snapshotted so that a change of work shows).
+
+mod common;
+
+use common::scalar;
+use dde::{LinearDde, Matrix, Status};
+use integrator::{InitialFunction, Integrator, Method, Options, Problem, solve};
+use num_complex_free::lambert_rightmost;
+
+/// Rightmost root of `λ + b e^{−λτ} = 0` by Newton from the principal Lambert-W start
+/// `λ = W0(−bτ)/τ` (for bτ > 1/e the root is complex; Newton on the complex equation).
+mod num_complex_free {
+    pub fn lambert_rightmost(b: f64, tau: f64) -> (f64, f64) {
+        // start: asymptotic guess for W0 of a negative argument below −1/e, refined by Newton
+        let (mut re, mut im) = (-0.3, 1.3);
+        for _ in 0..100 {
+            // F = λ + b e^{−λτ}, F' = 1 − bτ e^{−λτ}
+            let e = (-re * tau).exp();
+            let (c, s) = ((im * tau).cos(), (im * tau).sin());
+            let (er, ei) = (e * c, -e * s);
+            let (fr, fi) = (re + b * er, im + b * ei);
+            let (dr, di) = (1.0 - b * tau * er, -b * tau * ei);
+            let den = dr * dr + di * di;
+            let (qr, qi) = ((fr * dr + fi * di) / den, (fi * dr - fr * di) / den);
+            re -= qr;
+            im -= qi;
+            if qr.abs() + qi.abs() < 1e-15 {
+                break;
+            }
+        }
+        (re, im)
+    }
+}
+
+#[test]
+fn lambert_w_reference_is_a_root() {
+    // W0(−1) = −0.318131505204764 + 1.337235701430689 i (x' = −x(t − 1))
+    let (re, im) = lambert_rightmost(1.0, 1.0);
+    assert!((re + 0.318131505204764).abs() < 1e-12, "{re}");
+    assert!((im - 1.337235701430689).abs() < 1e-12, "{im}");
+}
+
+/// Peaks of x (dense output, refined by bisection on the slope) give the envelope
+/// `e^{Re λ t}`; its fitted rate matches the rightmost root within 1 %.
+#[test]
+fn decay_rate_matches_the_rightmost_root() {
+    for (b, tau) in [(1.0, 1.0), (0.6, 2.0)] {
+        let (re, _) = lambert_rightmost(b, tau);
+        let sys =
+            LinearDde::new(Matrix::zeros(1), vec![(tau, Matrix::from_rows(&[&[-b]]))]).unwrap();
+        for method in [Method::Explicit, Method::Rosenbrock] {
+            let o = Options {
+                method,
+                rtol: 1e-10,
+                atol: 1e-14,
+                ..Options::default()
+            };
+            let mut it =
+                Integrator::new(sys.clone(), 0.0, InitialFunction::Constant(vec![1e-3]), o);
+            let mut peaks: Vec<(f64, f64)> = Vec::new();
+            it.advance_to(60.0, &mut |s| {
+                if s.t_prev < 15.0 || !(s.slope(s.t_prev, 0) > 0.0 && s.slope(s.t, 0) <= 0.0) {
+                    return;
+                }
+                let (mut a, mut c) = (s.t_prev, s.t);
+                for _ in 0..60 {
+                    let m = 0.5 * (a + c);
+                    if s.slope(m, 0) > 0.0 { a = m } else { c = m }
+                }
+                peaks.push((a, s.value(a, 0).ln()));
+            });
+            assert!(it.status().is_ok());
+            assert!(peaks.len() >= 4, "{peaks:?}");
+            let n = peaks.len() as f64;
+            let (mx, my) = peaks
+                .iter()
+                .fold((0.0, 0.0), |(x, y), p| (x + p.0 / n, y + p.1 / n));
+            let num: f64 = peaks.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+            let den: f64 = peaks.iter().map(|p| (p.0 - mx).powi(2)).sum();
+            let rate = num / den;
+            assert!(
+                ((rate - re) / re).abs() < 0.01,
+                "b {b} τ {tau} {method:?}: {rate} vs {re}"
+            );
+        }
+    }
+}
+
+/// A stiff linear DDE: x1' = −k x1 + x2(t − 1), x2' = −x2(t − 1).
+fn stiff(k: f64) -> LinearDde {
+    LinearDde::new(
+        Matrix::from_rows(&[&[-k, 0.0], &[0.0, 0.0]]),
+        vec![(1.0, Matrix::from_rows(&[&[0.0, 1.0], &[0.0, -1.0]]))],
+    )
+    .unwrap()
+}
+
+#[test]
+fn auto_switches_to_rodas4_when_stiff_and_saves_work() {
+    let p = Problem::new(
+        stiff(1e4),
+        0.0,
+        20.0,
+        InitialFunction::Constant(vec![0.0, 1.0]),
+    );
+    let auto = solve(&p, &Options::default());
+    let expl = solve(
+        &p,
+        &Options {
+            method: Method::Explicit,
+            ..Options::default()
+        },
+    );
+    assert!(auto.status.is_ok() && expl.status.is_ok());
+    assert!(
+        auto.method_used.contains("rosenbrock"),
+        "{}",
+        auto.method_used
+    );
+    assert_eq!(expl.method_used, "explicit");
+    assert!(
+        auto.stats.rhs_evals * 5 < expl.stats.rhs_evals,
+        "{:?} vs {:?}",
+        auto.stats,
+        expl.stats
+    );
+    let tight = solve(
+        &p,
+        &Options {
+            method: Method::Rosenbrock,
+            rtol: 1e-11,
+            atol: 1e-13,
+            ..Options::default()
+        },
+    );
+    for i in 0..2 {
+        assert!(
+            (auto.y[i] - tight.y[i]).abs() < 1e-5,
+            "{:?} vs {:?}",
+            auto.y,
+            tight.y
+        );
+    }
+}
+
+#[test]
+fn failures_are_values() {
+    let p = Problem::new(
+        scalar(1.0),
+        0.0,
+        100.0,
+        InitialFunction::Constant(vec![1.0]),
+    );
+    let s = solve(
+        &p,
+        &Options {
+            max_steps: 10,
+            ..Options::default()
+        },
+    );
+    assert!(
+        matches!(s.status, Status::MaxSteps { max_steps: 10, .. }),
+        "{}",
+        s.status
+    );
+    assert!(s.t < 100.0);
+    // x' = 30 x(t − 0.1) grows like e^{10.4 t}: before t = 100 it overflows.
+    let p = Problem::new(
+        scalar(-30.0),
+        0.0,
+        100.0,
+        InitialFunction::Constant(vec![1.0]),
+    );
+    let p = Problem {
+        system: LinearDde::new(Matrix::zeros(1), vec![(0.1, Matrix::from_rows(&[&[30.0]]))])
+            .unwrap(),
+        ..p
+    };
+    let s = solve(&p, &Options::default());
+    assert!(
+        matches!(
+            s.status,
+            Status::NotFinite { .. } | Status::StepTooSmall { .. }
+        ),
+        "{}",
+        s.status
+    );
+    let p = Problem::new(
+        scalar(1.0),
+        0.0,
+        1.0,
+        InitialFunction::Constant(vec![f64::NAN]),
+    );
+    assert!(matches!(solve(&p, &Options::default()).status, Status::NotFinite { t } if t == 0.0));
+    let mut it = Integrator::new(
+        scalar(1.0),
+        0.0,
+        InitialFunction::Constant(vec![1.0]),
+        Options::default(),
+    );
+    assert!(matches!(
+        it.advance_to(f64::NAN, &mut |_| {}),
+        Status::NoConvergence { .. }
+    ));
+}
+
+#[test]
+fn history_memory_is_bounded_by_the_delay() {
+    let mut it = Integrator::new(
+        scalar(0.5),
+        0.0,
+        InitialFunction::Constant(vec![1.0]),
+        Options {
+            h_max: 0.01,
+            ..Options::default()
+        },
+    );
+    it.advance_to(200.0, &mut |_| {});
+    assert!(it.status().is_ok());
+    assert!(it.stats().steps >= 20_000);
+    // τ = 1 and h = 0.01: about 100 steps, never O(t)
+    assert!(it.history_len() <= 102, "{}", it.history_len());
+}
+
+#[test]
+fn work_statistics() {
+    let mut snap = String::new();
+    let p = Problem::new(scalar(1.0), 0.0, 10.0, InitialFunction::Constant(vec![1.0]));
+    for m in [Method::Explicit, Method::Rosenbrock] {
+        let s = solve(
+            &p,
+            &Options {
+                method: m,
+                ..Options::default()
+            },
+        );
+        snap += &format!("x' = -x(t-1), {m:?}: {:?}\n", s.stats);
+    }
+    let p = Problem::new(
+        stiff(1e4),
+        0.0,
+        20.0,
+        InitialFunction::Constant(vec![0.0, 1.0]),
+    );
+    let s = solve(&p, &Options::default());
+    snap += &format!("stiff k = 1e4, Auto ({}): {:?}\n", s.method_used, s.stats);
+    insta::assert_snapshot!(snap);
+}
