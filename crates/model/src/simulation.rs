@@ -1,8 +1,18 @@
-//! Simulation of the nonlinear LuGre DDE with steady-state summaries — CONTRACT SKELETON
-//! (filled by the integrator issue with `crates/integrator`).
+//! Simulation of the nonlinear LuGre DDE, eq. (7), with on-line steady-state summaries.
+//!
+//! [`simulate`] integrates eq. (7) with `crates/integrator` (Dormand–Prince 5(4), switching
+//! to Rodas4 when the bristle mode `≈ −σ0 vb/g(vb)` makes it stiff) through a
+//! piecewise-constant parameter schedule (Fig. 6 of the paper switches `kc1` at τ = 150, 300,
+//! 450, 600). Each switch is a breakpoint, and so are its propagations by the delay. The
+//! summaries ([`Summary`]) are accumulated step by step from the dense output over the
+//! analysis window `[settle, t_end]` (and optionally over each schedule segment), in memory
+//! that does not grow with the run length except for the optional sampled time series.
 
-use crate::Params;
+use crate::linearization::Linearization;
+use crate::{LuGre, PARAM_NAMES, ParamError, Params};
 use dde::Status;
+use integrator::{InitialFunction, Integrator, Options, StepView};
+use std::sync::Arc;
 
 /// Which time stepper.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -69,6 +79,10 @@ pub struct SimulationOptions {
     pub output_interval: Option<f64>,
     /// Initial history.
     pub initial: InitialHistory,
+    /// Per-segment summaries: for each stretch of constant parameters `[s_k, s_{k+1}]` of the
+    /// schedule, summarise `[s_k + segment_settle, s_{k+1}]` into [`Simulation::segments`]
+    /// (`None`: no per-segment summaries).
+    pub segment_settle: Option<f64>,
 }
 
 impl Default for SimulationOptions {
@@ -85,11 +99,28 @@ impl Default for SimulationOptions {
             initial: InitialHistory::Equilibrium {
                 perturbation: [0.01, 0.0, 0.0],
             },
+            segment_settle: None,
         }
     }
 }
 
-/// Steady-state summary over the analysis window.
+/// Steady-state summary over an analysis window `[a, b]`.
+///
+/// Extremes are exact up to the dense output: interior extrema of `x` and `u` are located as
+/// sign changes of the dense derivative and refined by bisection. The stick fraction is the
+/// measure of `{|vr| ≤ stick_tol}` by the midpoint rule on 8 sub-intervals per step.
+///
+/// `period`: upward crossings of `x` through its window mean `m` are detected on line against
+/// the running mean `m(t)` of `x` over `[a, t]` and moved to the final mean by one Newton
+/// step, `t_c += (m − m(t_c)) / x'(t_c)`; period = (last − first)/(n − 1) for n ≥ 2 crossings,
+/// `None` with fewer or when the amplitude is below `1e-6 max(1, |x_s|)`.
+///
+/// `decayed` (converged to the sliding equilibrium `x_s`): with `D_1, D_2, D_3` the largest
+/// `|x − x_s|` on the three thirds of the window, the motion has decayed if it never sticks
+/// and either `D_3 ≤ 1e-6 max(1, |x_s|)`, or `D_1 > D_2 > D_3` and the envelope extrapolates to
+/// zero: Aitken's limit `(D_1 D_3 − D_2²)/(D_1 + D_3 − 2 D_2)` of the geometric sequence is
+/// below `0.05 D_3` (a motion settling onto a limit cycle of amplitude `A > 0` extrapolates to
+/// `A`, not to 0). A denominator ≤ 0 (decay faster than geometric) counts as decayed.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Summary {
     /// (max x − min x)/2.
@@ -131,31 +162,592 @@ pub struct Simulation {
     pub timeseries: Vec<[f64; 4]>,
     /// Final history, for continuation.
     pub final_history: HistorySnapshot,
+    /// Jacobian evaluations (Rodas4 steps).
+    pub jac_evals: u64,
+    /// Per-segment summaries (when [`SimulationOptions::segment_settle`] is set).
+    pub segments: Vec<SegmentSummary>,
 }
 
-/// Simulate eq. (7) at `p` with the piecewise-constant `schedule` (changes sorted by time).
-pub fn simulate(p: &Params, schedule: &[ScheduleChange], opts: &SimulationOptions) -> Simulation {
-    let _ = (p, schedule, opts);
-    Simulation {
-        status: Status::NoConvergence {
-            what: "simulate is not implemented yet".into(),
-        },
-        summary: Summary {
-            amplitude: f64::NAN,
-            x_max: f64::NAN,
-            x_min: f64::NAN,
-            u_max: f64::NAN,
-            u_min: f64::NAN,
-            period: None,
+/// Summary of one stretch of constant parameters of the schedule.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SegmentSummary {
+    /// Start of the segment (a switch time, or 0).
+    pub t_start: f64,
+    /// End of the segment.
+    pub t_end: f64,
+    /// The parameters in force.
+    pub params: Params,
+    /// Summary over `[t_start + segment_settle, t_end]`.
+    pub summary: Summary,
+}
+
+/// Why a simulation could not start.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SimulationError {
+    /// A parameter (initially or after a schedule change) is out of range.
+    #[error("{context}: {source}")]
+    Param {
+        /// Where: "initial parameters" or "after the change at t = …".
+        context: String,
+        /// The violation.
+        source: ParamError,
+    },
+    /// A schedule change names no parameter.
+    #[error("schedule change #{index}: unknown parameter `{name}` (allowed: {allowed})")]
+    UnknownParameter {
+        /// Position in the schedule.
+        index: usize,
+        /// The name given.
+        name: String,
+        /// The allowed names.
+        allowed: String,
+    },
+    /// A schedule change has a non-finite or negative time or a non-finite value, or the
+    /// times are not sorted.
+    #[error("schedule change #{index}: {what}")]
+    Schedule {
+        /// Position in the schedule.
+        index: usize,
+        /// What is wrong.
+        what: String,
+    },
+    /// An option is out of range.
+    #[error("option `{name}` = {value} is out of range: must be {allowed}")]
+    Option {
+        /// The option.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The allowed range.
+        allowed: &'static str,
+    },
+    /// The continuation snapshot is unusable.
+    #[error("initial history snapshot: {0}")]
+    Snapshot(String),
+}
+
+/// The stretches of constant parameters of a validated schedule: `(start time, params)`.
+pub type Segments = Vec<(f64, Params)>;
+
+/// Validate the inputs of [`simulate`] and return the parameter segments.
+pub fn validate_inputs(
+    p: &Params,
+    schedule: &[ScheduleChange],
+    opts: &SimulationOptions,
+) -> Result<Segments, SimulationError> {
+    p.validate().map_err(|source| SimulationError::Param {
+        context: "initial parameters".into(),
+        source,
+    })?;
+    let opt = |name, value: f64, ok: bool, allowed| {
+        if ok {
+            Ok(())
+        } else {
+            Err(SimulationError::Option {
+                name,
+                value,
+                allowed,
+            })
+        }
+    };
+    opt(
+        "t_end",
+        opts.t_end,
+        opts.t_end.is_finite() && opts.t_end > 0.0,
+        "finite and > 0",
+    )?;
+    opt(
+        "settle",
+        opts.settle,
+        opts.settle.is_finite() && opts.settle >= 0.0 && opts.settle < opts.t_end,
+        "finite, >= 0 and < t_end",
+    )?;
+    opt(
+        "rtol",
+        opts.rtol,
+        opts.rtol.is_finite() && opts.rtol > 0.0,
+        "finite and > 0",
+    )?;
+    opt(
+        "atol",
+        opts.atol,
+        opts.atol.is_finite() && opts.atol > 0.0,
+        "finite and > 0",
+    )?;
+    opt(
+        "stick_tol",
+        opts.stick_tol,
+        opts.stick_tol.is_finite() && opts.stick_tol >= 0.0,
+        "finite and >= 0",
+    )?;
+    if let Some(dt) = opts.output_interval {
+        opt(
+            "output_interval",
+            dt,
+            dt.is_finite() && dt > 0.0,
+            "finite and > 0",
+        )?;
+    }
+    if let Some(s) = opts.segment_settle {
+        opt(
+            "segment_settle",
+            s,
+            s.is_finite() && s >= 0.0,
+            "finite and >= 0",
+        )?;
+    }
+    if let InitialHistory::Previous(snap) = &opts.initial {
+        check_snapshot(snap)?;
+    }
+    let mut segments: Segments = vec![(0.0, *p)];
+    let mut last_t = 0.0f64;
+    for (index, c) in schedule.iter().enumerate() {
+        if !PARAM_NAMES.contains(&c.name.as_str()) {
+            return Err(SimulationError::UnknownParameter {
+                index,
+                name: c.name.clone(),
+                allowed: PARAM_NAMES.join(", "),
+            });
+        }
+        if !(c.t.is_finite() && c.t >= 0.0) {
+            return Err(SimulationError::Schedule {
+                index,
+                what: format!("time {} must be finite and >= 0", c.t),
+            });
+        }
+        if !c.value.is_finite() {
+            return Err(SimulationError::Schedule {
+                index,
+                what: format!("value {} of `{}` is not finite", c.value, c.name),
+            });
+        }
+        if c.t < last_t {
+            return Err(SimulationError::Schedule {
+                index,
+                what: format!("time {} is before the previous change at {last_t}", c.t),
+            });
+        }
+        last_t = c.t;
+        let mut q = segments[segments.len() - 1].1;
+        q.set(&c.name, c.value);
+        q.validate().map_err(|source| SimulationError::Param {
+            context: format!("after the change at t = {}", c.t),
+            source,
+        })?;
+        let n = segments.len();
+        if segments[n - 1].0 == c.t {
+            segments[n - 1].1 = q;
+        } else if c.t < opts.t_end {
+            segments.push((c.t, q));
+        }
+    }
+    Ok(segments)
+}
+
+fn check_snapshot(snap: &HistorySnapshot) -> Result<(), SimulationError> {
+    let bad = |w: &str| Err(SimulationError::Snapshot(w.into()));
+    if snap.times.is_empty() || snap.times.len() != snap.states.len() {
+        return bad("times and states must be non-empty and of equal length");
+    }
+    if snap.times.iter().any(|t| !t.is_finite() || *t > 0.0) {
+        return bad("times must be finite and <= 0");
+    }
+    if snap.times.windows(2).any(|w| w[1] <= w[0]) {
+        return bad("times must increase");
+    }
+    if snap.states.iter().flatten().any(|v| !v.is_finite()) {
+        return bad("states must be finite");
+    }
+    Ok(())
+}
+
+/// Interpolate a snapshot at `s`: quartic Lagrange through the group of five samples
+/// `4g..4g+4` that contains `s` (the layout written by [`simulate`], which reproduces the
+/// dense output), linear when fewer than five samples; constant outside the sampled range.
+fn snapshot_eval(snap: &HistorySnapshot, s: f64, out: &mut [f64]) {
+    let t = &snap.times;
+    let n = t.len();
+    if s <= t[0] {
+        out.copy_from_slice(&snap.states[0]);
+        return;
+    }
+    if s >= t[n - 1] {
+        out.copy_from_slice(&snap.states[n - 1]);
+        return;
+    }
+    let i = t.partition_point(|&a| a <= s).saturating_sub(1);
+    if n < 5 {
+        let w = (s - t[i]) / (t[i + 1] - t[i]);
+        for (j, o) in out.iter_mut().enumerate() {
+            *o = (1.0 - w) * snap.states[i][j] + w * snap.states[i + 1][j];
+        }
+        return;
+    }
+    let base = ((i / 4) * 4).min(n - 5);
+    out.fill(0.0);
+    for a in base..base + 5 {
+        let mut l = 1.0;
+        for b in base..base + 5 {
+            if a != b {
+                l *= (s - t[b]) / (t[a] - t[b]);
+            }
+        }
+        for (j, o) in out.iter_mut().enumerate() {
+            *o += l * snap.states[a][j];
+        }
+    }
+}
+
+/// On-line summary over a window `[a, b]`.
+struct Accumulator {
+    a: f64,
+    b: f64,
+    vb: f64,
+    stick_tol: f64,
+    x_s: f64,
+    x_max: f64,
+    x_min: f64,
+    u_max: f64,
+    u_min: f64,
+    stick: bool,
+    stick_time: f64,
+    integral: f64,
+    elapsed: f64,
+    /// (crossing time, running mean then, slope)
+    crossings: Vec<(f64, f64, f64)>,
+    dev: [f64; 3],
+    seen: bool,
+}
+
+const MAX_CROSSINGS: usize = 1 << 20;
+
+impl Accumulator {
+    fn new(a: f64, b: f64, vb: f64, stick_tol: f64, x_s: f64) -> Self {
+        Self {
+            a,
+            b,
+            vb,
+            stick_tol,
+            x_s,
+            x_max: f64::NEG_INFINITY,
+            x_min: f64::INFINITY,
+            u_max: f64::NEG_INFINITY,
+            u_min: f64::INFINITY,
             stick: false,
-            stick_fraction: f64::NAN,
-            decayed: false,
-        },
+            stick_time: 0.0,
+            integral: 0.0,
+            elapsed: 0.0,
+            crossings: Vec::new(),
+            dev: [0.0; 3],
+            seen: false,
+        }
+    }
+
+    fn third(&self, s: f64) -> usize {
+        (((s - self.a) / (self.b - self.a) * 3.0).floor().max(0.0) as usize).min(2)
+    }
+
+    fn note_x(&mut self, s: f64, x: f64) {
+        self.x_max = self.x_max.max(x);
+        self.x_min = self.x_min.min(x);
+        let k = self.third(s);
+        self.dev[k] = self.dev[k].max((x - self.x_s).abs());
+    }
+
+    fn note_u(&mut self, u: f64) {
+        self.u_max = self.u_max.max(u);
+        self.u_min = self.u_min.min(u);
+        if (self.vb - u).abs() <= self.stick_tol {
+            self.stick = true;
+        }
+    }
+
+    fn observe(&mut self, step: &StepView) {
+        let lo = step.t_prev.max(self.a);
+        let hi = step.t.min(self.b);
+        if hi <= lo && !(hi == lo && lo == self.a && !self.seen) {
+            return;
+        }
+        self.seen = true;
+        // endpoints and interior extrema of x (where x' changes sign) and u (where u' does)
+        for s in [lo, hi] {
+            self.note_x(s, step.value(s, 0));
+            self.note_u(step.value(s, 1));
+        }
+        for comp in 0..2 {
+            if let Some(r) = slope_root(step, comp, lo, hi) {
+                if comp == 0 {
+                    self.note_x(r, step.value(r, 0));
+                } else {
+                    self.note_u(step.value(r, 1));
+                }
+            }
+        }
+        if hi <= lo {
+            return;
+        }
+        // stick fraction, integral of x (composite Simpson on 8 panels), mean crossings
+        const N: usize = 8;
+        let w = (hi - lo) / N as f64;
+        let mut simpson = 0.0;
+        let mut prev_s = lo;
+        let mut prev_x = step.value(lo, 0);
+        for q in 0..N {
+            let s_mid = lo + (q as f64 + 0.5) * w;
+            let s_end = lo + (q + 1) as f64 * w;
+            let x_mid = step.value(s_mid, 0);
+            let x_end = step.value(s_end, 0);
+            simpson += (prev_x + 4.0 * x_mid + x_end) * w / 6.0;
+            let u_mid = step.value(s_mid, 1);
+            if (self.vb - u_mid).abs() <= self.stick_tol {
+                self.stick_time += w;
+            }
+            self.note_u(u_mid);
+            // upward crossing of the running mean
+            let m = if self.elapsed > 0.0 {
+                self.integral / self.elapsed
+            } else {
+                prev_x
+            };
+            if self.elapsed > 0.0
+                && prev_x < m
+                && x_end >= m
+                && self.crossings.len() < MAX_CROSSINGS
+            {
+                let (mut l, mut r) = (prev_s, s_end);
+                for _ in 0..50 {
+                    let c = 0.5 * (l + r);
+                    if step.value(c, 0) < m { l = c } else { r = c }
+                }
+                let tc = 0.5 * (l + r);
+                self.crossings.push((tc, m, step.slope(tc, 0)));
+            }
+            prev_s = s_end;
+            prev_x = x_end;
+        }
+        self.integral += simpson;
+        self.elapsed += hi - lo;
+    }
+
+    fn finish(&self) -> Summary {
+        let amplitude = (self.x_max - self.x_min) / 2.0;
+        let floor = 1e-6 * self.x_s.abs().max(1.0);
+        let mean = if self.elapsed > 0.0 {
+            self.integral / self.elapsed
+        } else {
+            f64::NAN
+        };
+        let corrected: Vec<f64> = self
+            .crossings
+            .iter()
+            .map(|&(tc, m, slope)| {
+                if slope > 0.0 {
+                    tc + (mean - m) / slope
+                } else {
+                    tc
+                }
+            })
+            .collect();
+        let period = if corrected.len() >= 2 && amplitude > floor {
+            let n = corrected.len();
+            Some((corrected[n - 1] - corrected[0]) / (n - 1) as f64)
+        } else {
+            None
+        };
+        let [d1, d2, d3] = self.dev;
+        let decayed = !self.stick
+            && (d3 <= floor
+                || (d1 > d2 && d2 > d3 && {
+                    let den = d1 + d3 - 2.0 * d2;
+                    den <= 0.0 || (d1 * d3 - d2 * d2) / den < 0.05 * d3
+                }));
+        Summary {
+            amplitude,
+            x_max: self.x_max,
+            x_min: self.x_min,
+            u_max: self.u_max,
+            u_min: self.u_min,
+            period,
+            stick: self.stick,
+            stick_fraction: if self.elapsed > 0.0 {
+                self.stick_time / self.elapsed
+            } else {
+                f64::NAN
+            },
+            decayed,
+        }
+    }
+}
+
+/// A root of the dense derivative of component `comp` in `[lo, hi]` where it changes sign.
+fn slope_root(step: &StepView, comp: usize, lo: f64, hi: f64) -> Option<f64> {
+    let (fl, fh) = (step.slope(lo, comp), step.slope(hi, comp));
+    if hi <= lo || fl == 0.0 || fl.signum() == fh.signum() {
+        return None;
+    }
+    let (mut l, mut r) = (lo, hi);
+    for _ in 0..50 {
+        let c = 0.5 * (l + r);
+        if step.slope(c, comp).signum() == fl.signum() {
+            l = c
+        } else {
+            r = c
+        }
+    }
+    Some(0.5 * (l + r))
+}
+
+fn empty_summary() -> Summary {
+    Summary {
+        amplitude: f64::NAN,
+        x_max: f64::NAN,
+        x_min: f64::NAN,
+        u_max: f64::NAN,
+        u_min: f64::NAN,
+        period: None,
+        stick: false,
+        stick_fraction: f64::NAN,
+        decayed: false,
+    }
+}
+
+fn failed(status: Status) -> Simulation {
+    Simulation {
+        status,
+        summary: empty_summary(),
         method: String::new(),
         steps: 0,
         rejected: 0,
         rhs_evals: 0,
         timeseries: Vec::new(),
         final_history: HistorySnapshot::default(),
+        jac_evals: 0,
+        segments: Vec::new(),
+    }
+}
+
+/// Simulate eq. (7) at `p` with the piecewise-constant `schedule` (changes sorted by time;
+/// changes at the same time apply together, changes at `t = 0` before the start, changes at or
+/// after `t_end` never). Invalid inputs give `Status::NoConvergence { what: "invalid input:
+/// …" }` (see [`validate_inputs`] to check them first); the run itself never panics.
+///
+/// The initial history starts at τ = 0; the equilibrium of
+/// [`InitialHistory::Equilibrium`] is that of `p` (before any change at `t = 0`).
+pub fn simulate(p: &Params, schedule: &[ScheduleChange], opts: &SimulationOptions) -> Simulation {
+    let segments = match validate_inputs(p, schedule, opts) {
+        Ok(s) => s,
+        Err(e) => {
+            return failed(Status::NoConvergence {
+                what: format!("invalid input: {e}"),
+            });
+        }
+    };
+    let equilibrium = |q: &Params| {
+        Linearization::new(q)
+            .map(|l| l.equilibrium())
+            .expect("validated parameters")
+    };
+    let initial = match &opts.initial {
+        InitialHistory::Equilibrium { perturbation } => {
+            let e = equilibrium(p).state();
+            InitialFunction::Constant((0..3).map(|i| e[i] + perturbation[i]).collect())
+        }
+        InitialHistory::Previous(snap) => {
+            let snap = snap.clone();
+            InitialFunction::Function(Arc::new(move |s, out: &mut [f64]| {
+                snapshot_eval(&snap, s, out)
+            }))
+        }
+    };
+    let span = segments.iter().map(|(_, q)| q.t1).fold(0.0, f64::max);
+    let iopts = Options {
+        rtol: opts.rtol,
+        atol: opts.atol,
+        method: match opts.method {
+            Method::Auto => integrator::Method::Auto,
+            Method::Explicit => integrator::Method::Explicit,
+            Method::Rosenbrock => integrator::Method::Rosenbrock,
+        },
+        max_steps: opts.max_steps,
+        history_span: span,
+        ..Options::default()
+    };
+    let system = |q: &Params| LuGre::new(*q).expect("validated parameters");
+    let mut it = Integrator::new(system(&segments[0].1), 0.0, initial, iopts);
+
+    let last = segments[segments.len() - 1].1;
+    let mut global = Accumulator::new(
+        opts.settle,
+        opts.t_end,
+        last.vb,
+        opts.stick_tol,
+        equilibrium(&last).x,
+    );
+    let mut timeseries = Vec::new();
+    let mut next_sample = 0u64;
+    let mut seg_summaries = Vec::new();
+    for (k, (start, q)) in segments.iter().enumerate() {
+        let end = segments.get(k + 1).map_or(opts.t_end, |s| s.0);
+        if k > 0 {
+            it.set_system(system(q));
+        }
+        let mut seg_acc = opts.segment_settle.map(|ss| {
+            Accumulator::new(
+                (start + ss).min(end),
+                end,
+                q.vb,
+                opts.stick_tol,
+                equilibrium(q).x,
+            )
+        });
+        let mut observer = |step: &StepView| {
+            global.observe(step);
+            if let Some(acc) = seg_acc.as_mut() {
+                acc.observe(step);
+            }
+            if let Some(dt) = opts.output_interval {
+                loop {
+                    let s = next_sample as f64 * dt;
+                    if s > step.t || s > opts.t_end {
+                        break;
+                    }
+                    if s >= step.t_prev || next_sample == 0 {
+                        let s = s.max(step.t_prev);
+                        timeseries.push([s, step.value(s, 0), step.value(s, 1), step.value(s, 2)]);
+                    }
+                    next_sample += 1;
+                }
+            }
+        };
+        let st = it.advance_to(end, &mut observer);
+        if let Some(acc) = seg_acc {
+            seg_summaries.push(SegmentSummary {
+                t_start: *start,
+                t_end: end,
+                params: *q,
+                summary: acc.finish(),
+            });
+        }
+        if !st.is_ok() {
+            break;
+        }
+    }
+    let stats = it.stats();
+    let (times, states) = it.history_samples(span);
+    let t_last = it.time();
+    Simulation {
+        status: it.status().clone(),
+        summary: global.finish(),
+        method: stats.methods_used().to_string(),
+        steps: stats.steps,
+        rejected: stats.rejected,
+        rhs_evals: stats.rhs_evals,
+        timeseries,
+        final_history: HistorySnapshot {
+            times: times.iter().map(|t| t - t_last).collect(),
+            states: states.iter().map(|s| [s[0], s[1], s[2]]).collect(),
+        },
+        jac_evals: stats.jac_evals,
+        segments: seg_summaries,
     }
 }

@@ -1,0 +1,362 @@
+//! The nonlinear LuGre simulation: the paper's Fig. 6 schedule, decay rates against the
+//! rightmost characteristic root, stiff bristles, continuation and input validation.
+
+use model::Params;
+use model::linearization::Linearization;
+use model::simulation::{
+    InitialHistory, Method, ScheduleChange, Simulation, SimulationOptions, simulate,
+};
+use num_complex::Complex64;
+
+fn fig6_schedule() -> Vec<ScheduleChange> {
+    [(150.0, 2.0), (300.0, 4.0), (450.0, 4.2), (600.0, 5.0)]
+        .iter()
+        .map(|&(t, v)| ScheduleChange {
+            t,
+            name: "kc1".into(),
+            value: v,
+        })
+        .collect()
+}
+
+fn run_fig6(rtol: f64, atol: f64) -> Simulation {
+    let p = Params::paper(); // t1 = 0.75, vb = 0.18, kc1 = 0
+    let opts = SimulationOptions {
+        t_end: 750.0,
+        settle: 600.0,
+        rtol,
+        atol,
+        segment_settle: Some(100.0),
+        ..SimulationOptions::default()
+    };
+    simulate(&p, &fig6_schedule(), &opts)
+}
+
+/// Fig. 6: stick-slip for kc1 = 0 and 2, pure slip for 4 and 4.2, decay for 5 (each judged
+/// on the last 50 time units of its 150-unit segment).
+#[test]
+fn fig6_schedule_reproduces_the_paper() {
+    let sim = run_fig6(1e-6, 1e-9);
+    assert!(sim.status.is_ok(), "{}", sim.status);
+    assert_eq!(sim.segments.len(), 5);
+    for s in &sim.segments {
+        eprintln!(
+            "kc1 = {}: [{}, {}] {:?}",
+            s.params.kc1, s.t_start, s.t_end, s.summary
+        );
+    }
+    let kind = |k: usize| {
+        let s = &sim.segments[k].summary;
+        (s.stick, s.decayed)
+    };
+    assert_eq!(kind(0), (true, false), "kc1 = 0 sticks");
+    assert_eq!(kind(1), (true, false), "kc1 = 2 sticks");
+    for k in [2, 3] {
+        let s = &sim.segments[k].summary;
+        assert!(
+            !s.stick && !s.decayed && s.period.is_some(),
+            "kc1 = {}: pure slip",
+            sim.segments[k].params.kc1
+        );
+        assert_eq!(s.stick_fraction, 0.0);
+    }
+    assert_eq!(kind(4), (false, true), "kc1 = 5 decays");
+    // the whole-run window [600, 750] is the kc1 = 5 segment
+    assert!(sim.summary.decayed);
+}
+
+/// Rightmost root of the closed-form characteristic function (eq. 12) by Newton from a grid
+/// of starts in `Re s ∈ [−2, 1], Im s ∈ [0, 4]` (independent of the `stability` crate).
+fn rightmost_root(p: &Params) -> Complex64 {
+    let lin = Linearization::new(p).unwrap();
+    let mut best: Option<Complex64> = None;
+    for i in 0..=12 {
+        for j in 0..=16 {
+            let mut s = Complex64::new(-2.0 + 0.25 * i as f64, 0.25 * j as f64);
+            for _ in 0..60 {
+                let step = lin.characteristic(s) / lin.characteristic_derivative(s);
+                s -= step;
+                if !(s.re.is_finite() && s.im.is_finite()) || step.norm() < 1e-14 * (1.0 + s.norm())
+                {
+                    break;
+                }
+            }
+            let residual = lin.characteristic(s).norm() / lin.characteristic_scale(s);
+            if residual < 1e-12 && best.is_none_or(|b| s.re > b.re) {
+                best = Some(s);
+            }
+        }
+    }
+    best.expect("a root")
+}
+
+/// Peaks of x − x_s of a small perturbation decay like e^{Re λ t}, λ the rightmost root.
+fn measured_decay_rate(p: &Params, t_from: f64, t_end: f64) -> f64 {
+    let opts = SimulationOptions {
+        t_end,
+        settle: 0.0,
+        rtol: 1e-10,
+        atol: 1e-14,
+        output_interval: Some(0.01),
+        initial: InitialHistory::Equilibrium {
+            perturbation: [1e-5, 0.0, 0.0],
+        },
+        ..SimulationOptions::default()
+    };
+    let sim = simulate(p, &[], &opts);
+    assert!(sim.status.is_ok(), "{}", sim.status);
+    let xs = Linearization::new(p).unwrap().equilibrium().x;
+    let ts = &sim.timeseries;
+    let mut peaks = Vec::new();
+    for w in ts.windows(3) {
+        let (a, b, c) = (w[0][1] - xs, w[1][1] - xs, w[2][1] - xs);
+        if w[1][0] >= t_from && b > a && b >= c && b > 0.0 {
+            // parabola through the three samples
+            let h = w[1][0] - w[0][0];
+            let den = a - 2.0 * b + c;
+            let dt = 0.5 * h * (a - c) / den;
+            let peak = b - 0.25 * (a - c) * dt / h;
+            peaks.push((w[1][0] + dt, peak.ln()));
+        }
+    }
+    assert!(peaks.len() >= 4, "{peaks:?}");
+    let n = peaks.len() as f64;
+    let (mx, my) = peaks
+        .iter()
+        .fold((0.0, 0.0), |(x, y), p| (x + p.0 / n, y + p.1 / n));
+    let num: f64 = peaks.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let den: f64 = peaks.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    num / den
+}
+
+#[test]
+fn decay_rate_matches_the_rightmost_root() {
+    for kc1 in [5.0, 7.0] {
+        let p = Params {
+            kc1,
+            ..Params::paper()
+        };
+        let root = rightmost_root(&p);
+        assert!(root.re < 0.0, "kc1 = {kc1}: {root}");
+        // fit while the perturbation (1e-5) stays above 1e-5 of itself: far above atol
+        let rate = measured_decay_rate(&p, 20.0, 20.0 + 10.0 / root.re.abs());
+        eprintln!("kc1 = {kc1}: rightmost root {root}, measured rate {rate}");
+        assert!(
+            ((rate - root.re) / root.re).abs() < 0.01,
+            "kc1 = {kc1}: {rate} vs {root}"
+        );
+    }
+}
+
+/// Realistic bristle stiffness σ0 = 1e5 (bristle eigenvalue ≈ −σ0 vb/g(vb) ≈ −1.7e5): the run
+/// finishes with a modest number of steps because Auto switches to Rodas4, and its summary
+/// agrees with a tight-tolerance Rodas4 reference.
+#[test]
+fn stiff_bristles_sigma0_1e5() {
+    for kc1 in [2.0, 5.0] {
+        let p = Params {
+            sigma0: 1e5,
+            kc1,
+            ..Params::paper()
+        };
+        let opts = SimulationOptions {
+            t_end: 200.0,
+            settle: 100.0,
+            ..SimulationOptions::default()
+        };
+        let sim = simulate(&p, &[], &opts);
+        let reference = simulate(
+            &p,
+            &[],
+            &SimulationOptions {
+                method: Method::Rosenbrock,
+                rtol: 1e-10,
+                atol: 1e-13,
+                ..opts.clone()
+            },
+        );
+        eprintln!(
+            "kc1 = {kc1}: {} steps {} rhs {} rejected {}: {:?}",
+            sim.method, sim.steps, sim.rhs_evals, sim.rejected, sim.summary
+        );
+        eprintln!(
+            "   reference: {} steps: {:?}",
+            reference.steps, reference.summary
+        );
+        assert!(sim.status.is_ok() && reference.status.is_ok());
+        assert!(sim.method.contains("rosenbrock"), "{}", sim.method);
+        assert!(sim.steps < 200_000, "{}", sim.steps);
+        let (a, b) = (&sim.summary, &reference.summary);
+        assert_eq!((a.stick, a.decayed), (b.stick, b.decayed));
+        for (x, y) in [
+            (a.x_max, b.x_max),
+            (a.x_min, b.x_min),
+            (a.u_max, b.u_max),
+            (a.u_min, b.u_min),
+        ] {
+            assert!((x - y).abs() <= 1e-3 * (1.0 + y.abs()), "{x} vs {y}");
+        }
+        if let (Some(x), Some(y)) = (a.period, b.period) {
+            assert!((x - y).abs() <= 1e-3 * y, "{x} vs {y}");
+        }
+    }
+}
+
+/// Restarting from a run's final history continues it: 0..150 then 150..300 agrees with
+/// 0..300 in one go.
+#[test]
+fn continuation_from_the_final_history() {
+    let p = Params {
+        kc1: 4.0,
+        ..Params::paper()
+    };
+    let base = SimulationOptions {
+        rtol: 1e-10,
+        atol: 1e-12,
+        ..SimulationOptions::default()
+    };
+    let whole = simulate(
+        &p,
+        &[],
+        &SimulationOptions {
+            t_end: 300.0,
+            settle: 250.0,
+            ..base.clone()
+        },
+    );
+    let first = simulate(
+        &p,
+        &[],
+        &SimulationOptions {
+            t_end: 150.0,
+            settle: 100.0,
+            ..base.clone()
+        },
+    );
+    assert!(first.final_history.times[0] <= -p.t1);
+    let second = simulate(
+        &p,
+        &[],
+        &SimulationOptions {
+            t_end: 150.0,
+            settle: 100.0,
+            initial: InitialHistory::Previous(first.final_history.clone()),
+            ..base.clone()
+        },
+    );
+    assert!(whole.status.is_ok() && second.status.is_ok());
+    let (a, b) = (&whole.summary, &second.summary);
+    for (x, y) in [(a.x_max, b.x_max), (a.x_min, b.x_min), (a.u_max, b.u_max)] {
+        assert!((x - y).abs() < 1e-6, "{x} vs {y}");
+    }
+    let n = whole.final_history.states.len();
+    let m = second.final_history.states.len();
+    for i in 0..3 {
+        let (x, y) = (
+            whole.final_history.states[n - 1][i],
+            second.final_history.states[m - 1][i],
+        );
+        assert!((x - y).abs() < 1e-6, "component {i}: {x} vs {y}");
+    }
+}
+
+/// `check(schedule, options, expected words)`: invalid input is a status naming the problem.
+fn check_invalid(schedule: &[ScheduleChange], opts: &SimulationOptions, words: &str) {
+    let sim = simulate(&Params::paper(), schedule, opts);
+    match &sim.status {
+        dde::Status::NoConvergence { what } => {
+            assert!(
+                what.contains("invalid input") && what.contains(words),
+                "{what}"
+            )
+        }
+        s => panic!("expected an invalid-input status, got {s}"),
+    }
+}
+
+#[test]
+fn invalid_inputs_are_statuses() {
+    let ch = |t: f64, name: &str, value: f64| ScheduleChange {
+        t,
+        name: name.into(),
+        value,
+    };
+    let o = SimulationOptions::default();
+    check_invalid(&[ch(10.0, "kc2", 1.0)], &o, "kc2");
+    check_invalid(&[ch(10.0, "kc1", f64::NAN)], &o, "not finite");
+    check_invalid(&[ch(20.0, "kc1", 1.0), ch(10.0, "kc1", 2.0)], &o, "before");
+    check_invalid(&[ch(10.0, "sigma0", -1.0)], &o, "sigma0");
+    check_invalid(&[ch(-1.0, "kc1", 1.0)], &o, "time");
+    check_invalid(
+        &[],
+        &SimulationOptions {
+            settle: 600.0,
+            ..o.clone()
+        },
+        "settle",
+    );
+    check_invalid(
+        &[],
+        &SimulationOptions {
+            rtol: 0.0,
+            ..o.clone()
+        },
+        "rtol",
+    );
+    check_invalid(
+        &[],
+        &SimulationOptions {
+            initial: InitialHistory::Previous(Default::default()),
+            ..o.clone()
+        },
+        "snapshot",
+    );
+}
+
+#[test]
+fn timeseries_rows_are_on_the_output_grid() {
+    let opts = SimulationOptions {
+        t_end: 20.0,
+        settle: 10.0,
+        output_interval: Some(0.5),
+        ..SimulationOptions::default()
+    };
+    let sim = simulate(&Params::paper(), &[], &opts);
+    assert!(sim.status.is_ok());
+    assert_eq!(sim.timeseries.len(), 41);
+    for (k, row) in sim.timeseries.iter().enumerate() {
+        assert!((row[0] - 0.5 * k as f64).abs() < 1e-12, "{row:?}");
+    }
+    let xs = Linearization::new(&Params::paper())
+        .unwrap()
+        .equilibrium()
+        .x;
+    assert!((sim.timeseries[0][1] - (xs + 0.01)).abs() < 1e-15);
+}
+
+/// Work of the Fig. 6 run at the default tolerances and of a stiff run (a change shows).
+#[test]
+fn work_statistics() {
+    let sim = run_fig6(1e-6, 1e-9);
+    let p = Params {
+        sigma0: 1e5,
+        kc1: 2.0,
+        ..Params::paper()
+    };
+    let stiff = simulate(
+        &p,
+        &[],
+        &SimulationOptions {
+            t_end: 100.0,
+            settle: 50.0,
+            ..SimulationOptions::default()
+        },
+    );
+    let line = |name: &str, s: &Simulation| {
+        format!(
+            "{name}: {} steps {} rejected {} rhs {} jac {}\n",
+            s.method, s.steps, s.rejected, s.rhs_evals, s.jac_evals
+        )
+    };
+    insta::assert_snapshot!(line("fig6", &sim) + &line("sigma0=1e5 kc1=2", &stiff));
+}
