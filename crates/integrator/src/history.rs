@@ -6,7 +6,6 @@
 //! `x(t_n + θh) = r1 + θ (r2 + (1−θ) (r3 + θ (r4 + (1−θ) r5)))` — Hairer's `contd5` form for
 //! Dormand–Prince (order 4), and with `r5 = 0` the order-3 dense output of Rodas4.
 
-use std::collections::VecDeque;
 use std::fmt;
 use std::sync::Arc;
 
@@ -76,126 +75,226 @@ pub(crate) fn dense_slope(coef: &[f64], d: usize, i: usize, theta: f64) -> f64 {
         + 2.0 * theta * t1 * (1.0 - 2.0 * theta) * coef[4 * d + i]
 }
 
-/// The ring buffer of dense steps after the initial function.
+/// The ring buffer of dense steps after the initial function: `cap` slots of start time,
+/// step size and `5d` coefficients, the live ones being `head, head + 1, …` (mod `cap`).
 #[derive(Clone, Debug)]
 pub(crate) struct History {
     d: usize,
     t0: f64,
     initial: InitialFunction,
-    starts: VecDeque<f64>,
-    steps: VecDeque<f64>,
-    coefs: VecDeque<f64>,
+    cap: usize,
+    head: usize,
+    len: usize,
+    starts: Vec<f64>,
+    steps: Vec<f64>,
+    coefs: Vec<f64>,
+    hint: usize,
     scratch: Vec<f64>,
 }
 
 impl History {
     pub(crate) fn new(d: usize, t0: f64, initial: InitialFunction) -> Self {
+        let cap = 64;
         Self {
             d,
             t0,
             initial,
-            starts: VecDeque::new(),
-            steps: VecDeque::new(),
-            coefs: VecDeque::new(),
+            cap,
+            head: 0,
+            len: 0,
+            starts: vec![0.0; cap],
+            steps: vec![0.0; cap],
+            coefs: vec![0.0; cap * 5 * d],
+            hint: 0,
             scratch: vec![0.0; d],
         }
+    }
+
+    /// Physical slot of logical step `i`.
+    #[inline]
+    fn slot(&self, i: usize) -> usize {
+        let p = self.head + i;
+        if p >= self.cap { p - self.cap } else { p }
+    }
+
+    #[inline]
+    fn start(&self, i: usize) -> f64 {
+        self.starts[self.slot(i)]
+    }
+
+    fn grow(&mut self) {
+        let (d, cap) = (self.d, self.cap);
+        let new_cap = 2 * cap;
+        let mut starts = vec![0.0; new_cap];
+        let mut steps = vec![0.0; new_cap];
+        let mut coefs = vec![0.0; new_cap * 5 * d];
+        for i in 0..self.len {
+            let p = self.slot(i);
+            starts[i] = self.starts[p];
+            steps[i] = self.steps[p];
+            coefs[i * 5 * d..(i + 1) * 5 * d]
+                .copy_from_slice(&self.coefs[p * 5 * d..(p + 1) * 5 * d]);
+        }
+        self.starts = starts;
+        self.steps = steps;
+        self.coefs = coefs;
+        self.cap = new_cap;
+        self.head = 0;
     }
 
     /// Append the step `[t, t + h]` with coefficients `coef` (`5d`) and drop the steps that
     /// end before `t + h − span`.
     pub(crate) fn push(&mut self, t: f64, h: f64, coef: &[f64], span: f64) {
-        self.starts.push_back(t);
-        self.steps.push_back(h);
-        self.coefs.extend(coef.iter().copied());
+        if self.len == self.cap {
+            self.grow();
+        }
+        let p = self.slot(self.len);
+        let w = 5 * self.d;
+        self.starts[p] = t;
+        self.steps[p] = h;
+        self.coefs[p * w..(p + 1) * w].copy_from_slice(coef);
+        self.len += 1;
         let horizon = t + h - span;
-        while self.starts.len() > 1 && self.starts[1] <= horizon {
-            self.starts.pop_front();
-            self.steps.pop_front();
-            self.coefs.drain(..5 * self.d);
+        while self.len > 1 && self.start(1) <= horizon {
+            self.head = self.slot(1);
+            self.len -= 1;
+            self.hint = self.hint.saturating_sub(1);
         }
     }
 
-    /// Number of stored steps (the memory footprint is `5d` floats per step).
+    /// Number of stored steps (the memory footprint is `5d + 2` floats per step).
     pub(crate) fn len(&self) -> usize {
-        self.starts.len()
+        self.len
     }
 
-    /// Index of the step containing `s` (`s ≥ t0`) and its θ.
+    /// Logical index of the step containing `s` (`s ≥ t0`, history not empty), searched from
+    /// the previous hit: the delayed arguments move forward with the steps.
     #[inline]
-    fn locate(&self, s: f64) -> (usize, f64) {
-        let n = self.starts.len();
-        let i = self
-            .starts
-            .partition_point(|&a| a <= s)
-            .saturating_sub(1)
-            .min(n - 1);
-        (i, (s - self.starts[i]) / self.steps[i])
+    fn locate(&mut self, s: f64) -> usize {
+        let n = self.len;
+        let mut i = self.hint.min(n - 1);
+        if self.start(i) <= s {
+            // forward scan a few steps, then bisect
+            let mut tries = 0;
+            while i + 1 < n && self.start(i + 1) <= s {
+                i += 1;
+                tries += 1;
+                if tries == 4 {
+                    let (mut lo, mut hi) = (i, n);
+                    while hi - lo > 1 {
+                        let mid = (lo + hi) / 2;
+                        if self.start(mid) <= s {
+                            lo = mid
+                        } else {
+                            hi = mid
+                        }
+                    }
+                    i = lo;
+                    break;
+                }
+            }
+        } else {
+            let (mut lo, mut hi) = (0, i);
+            while hi - lo > 1 {
+                let mid = (lo + hi) / 2;
+                if self.start(mid) <= s {
+                    lo = mid
+                } else {
+                    hi = mid
+                }
+            }
+            i = lo;
+        }
+        self.hint = i;
+        i
     }
 
     /// `x(s)` for the components in `mask` (`None` for all) into `out`.
+    #[inline]
     pub(crate) fn eval(&mut self, s: f64, mask: Option<&[bool]>, out: &mut [f64]) {
-        if s < self.t0 || self.starts.is_empty() {
+        if s < self.t0 || self.len == 0 {
             self.initial.eval(s, out);
             return;
         }
         let d = self.d;
-        let (i, theta) = self.locate(s);
-        let t1 = 1.0 - theta;
-        let base = 5 * d * i;
-        let c = &self.coefs;
+        let i = self.locate(s);
+        let p = self.slot(i);
+        let theta = (s - self.starts[p]) / self.steps[p];
+        let c = &self.coefs[p * 5 * d..(p + 1) * 5 * d];
         for j in 0..d {
             if mask.is_some_and(|m| !m[j]) {
                 out[j] = 0.0;
                 continue;
             }
-            out[j] = c[base + j]
-                + theta
-                    * (c[base + d + j]
-                        + t1 * (c[base + 2 * d + j]
-                            + theta * (c[base + 3 * d + j] + t1 * c[base + 4 * d + j])));
+            out[j] = dense_value(c, d, j, theta);
         }
     }
 
     /// `x'(s)` into `out`.
     pub(crate) fn eval_derivative(&mut self, s: f64, out: &mut [f64]) {
-        if s < self.t0 || self.starts.is_empty() {
+        if s < self.t0 || self.len == 0 {
             self.initial.eval_derivative(s, out, &mut self.scratch);
             return;
         }
         let d = self.d;
-        let (i, theta) = self.locate(s);
-        let base = 5 * d * i;
-        let h = self.steps[i];
-        let coef: Vec<f64> = (0..5 * d).map(|k| self.coefs[base + k]).collect();
+        let i = self.locate(s);
+        let p = self.slot(i);
+        let h = self.steps[p];
+        let theta = (s - self.starts[p]) / h;
+        let c = &self.coefs[p * 5 * d..(p + 1) * 5 * d];
         for (j, o) in out.iter_mut().enumerate().take(d) {
-            *o = dense_slope(&coef, d, j, theta) / h;
+            *o = dense_slope(c, d, j, theta) / h;
         }
     }
 
-    /// Samples of the stored stretch `[t − span, t]`: each step's nodes θ = 0, ¼, ½, ¾ and
+    /// Samples of the stored stretch from `from` on: each step's nodes θ = 0, ¼, ½, ¾ and
     /// the final point, so that quartic interpolation through consecutive groups of five
     /// samples reproduces the dense output exactly.
     pub(crate) fn samples(&self, from: f64) -> (Vec<f64>, Vec<Vec<f64>>) {
         let d = self.d;
         let mut times = Vec::new();
         let mut states = Vec::new();
-        let n = self.starts.len();
-        let mut coef = vec![0.0; 5 * d];
+        let n = self.len;
         for i in 0..n {
-            let (a, h) = (self.starts[i], self.steps[i]);
+            let p = self.slot(i);
+            let (a, h) = (self.starts[p], self.steps[p]);
             if a + h < from && i + 1 < n {
                 continue;
             }
-            for (k, c) in coef.iter_mut().enumerate() {
-                *c = self.coefs[5 * d * i + k];
-            }
+            let coef = &self.coefs[p * 5 * d..(p + 1) * 5 * d];
             let last = if i + 1 == n { 5 } else { 4 };
             for q in 0..last {
                 let theta = q as f64 / 4.0;
                 times.push(if q == 4 { a + h } else { a + theta * h });
-                states.push((0..d).map(|j| dense_value(&coef, d, j, theta)).collect());
+                states.push((0..d).map(|j| dense_value(coef, d, j, theta)).collect());
             }
         }
         (times, states)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Pushing many steps keeps only the last `span`, across ring wrap-arounds and growth,
+    /// and evaluation finds the right step (here: piecewise linear x = t).
+    #[test]
+    fn ring_buffer_keeps_the_span_and_finds_steps() {
+        let mut h = History::new(1, 0.0, InitialFunction::Constant(vec![0.0]));
+        let dt = 0.01;
+        for k in 0..10_000 {
+            let t = k as f64 * dt;
+            // x(t + θ dt) = t + θ dt: r1 = t, r2 = dt
+            h.push(t, dt, &[t, dt, 0.0, 0.0, 0.0], 1.0);
+            if k % 997 == 0 && t > 2.0 {
+                let mut out = [0.0];
+                for s in [t - 0.999, t - 0.5, t + 0.5 * dt, t - 0.25] {
+                    h.eval(s, None, &mut out);
+                    assert!((out[0] - s).abs() < 1e-12, "{s}: {}", out[0]);
+                }
+            }
+        }
+        assert!(h.len() <= 102, "{}", h.len());
     }
 }

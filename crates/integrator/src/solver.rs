@@ -209,7 +209,8 @@ pub struct Integrator<S: DelaySystem> {
     status: Status,
     stats: Stats,
     // controller state
-    facold: f64,
+    /// `facold^β` of Hairer's PI controller.
+    facold_beta: f64,
     last_rejected: bool,
     ro_first: bool,
     ro_hacc: f64,
@@ -258,7 +259,7 @@ impl<S: DelaySystem> Integrator<S> {
             mode,
             status: Status::Ok,
             stats: Stats::default(),
-            facold: 1e-4,
+            facold_beta: 1e-4f64.powf(0.04),
             last_rejected: false,
             ro_first: true,
             ro_hacc: 0.0,
@@ -594,17 +595,17 @@ impl<S: DelaySystem> Integrator<S> {
             self.y1[i] = self.y[i] + h * acc;
         }
         self.eval_rhs(t + h, Vec2::Y1ToK(6));
-        let mut e = [0.0f64; 16];
-        let mut evec = vec![0.0; d];
-        let e_slice: &mut [f64] = if d <= 16 { &mut e[..d] } else { &mut evec };
-        for (i, ei) in e_slice.iter_mut().enumerate() {
+        let mut sum = 0.0;
+        for i in 0..d {
             let mut acc = 0.0;
             for j in 0..7 {
                 acc += DP_E[j] * self.k[j][i];
             }
-            *ei = h * acc;
+            let sc = self.opts.atol + self.opts.rtol * self.y[i].abs().max(self.y1[i].abs());
+            let r = h * acc / sc;
+            sum += r * r;
         }
-        let err = self.weighted_norm(e_slice);
+        let err = (sum / d as f64).sqrt();
         if !err.is_finite() || !self.y1.iter().all(|v| v.is_finite()) {
             return Trial::NotFinite;
         }
@@ -613,12 +614,12 @@ impl<S: DelaySystem> Integrator<S> {
         let expo1 = 0.2 - BETA * 0.75;
         let fac11 = err.powf(expo1);
         if err <= 1.0 {
-            let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(0.1, 5.0);
+            let fac = (fac11 / self.facold_beta / SAFE).clamp(0.1, 5.0);
             let mut hnew = h / fac;
             if self.last_rejected {
                 hnew = hnew.min(h);
             }
-            self.facold = err.max(1e-4);
+            self.facold_beta = err.max(1e-4).powf(BETA);
             self.last_rejected = false;
             // dense output (contd5)
             for i in 0..d {
@@ -752,8 +753,7 @@ impl<S: DelaySystem> Integrator<S> {
         for i in 0..d {
             self.y1[i] = self.ytmp[i] + self.k[5][i];
         }
-        let err_vec = self.k[5].clone();
-        let err = self.weighted_norm(&err_vec);
+        let err = self.weighted_norm(&self.k[5]);
         if !err.is_finite() || !self.y1.iter().all(|v| v.is_finite()) {
             return Trial::NotFinite;
         }
@@ -808,7 +808,7 @@ impl<S: DelaySystem> Integrator<S> {
                 self.calm = 0;
                 self.iasti = 0;
                 self.nonsti = 0;
-                self.facold = 1e-4;
+                self.facold_beta = 1e-4f64.powf(0.04);
             }
         } else {
             self.calm = 0;

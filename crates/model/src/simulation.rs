@@ -417,6 +417,8 @@ struct Accumulator {
     crossings: Vec<(f64, f64, f64)>,
     dev: [f64; 3],
     seen: bool,
+    /// Whether the last sample of x was below the running mean (`None` before the first).
+    below: Option<bool>,
 }
 
 const MAX_CROSSINGS: usize = 1 << 20;
@@ -440,6 +442,7 @@ impl Accumulator {
             crossings: Vec::new(),
             dev: [0.0; 3],
             seen: false,
+            below: None,
         }
     }
 
@@ -503,24 +506,28 @@ impl Accumulator {
                 self.stick_time += w;
             }
             self.note_u(u_mid);
-            // upward crossing of the running mean
+            // upward crossing of the running mean: the side of the mean is remembered from
+            // sample to sample, so a drift of the mean between steps cannot hide a crossing
             let m = if self.elapsed > 0.0 {
                 self.integral / self.elapsed
             } else {
                 prev_x
             };
-            if self.elapsed > 0.0
-                && prev_x < m
-                && x_end >= m
-                && self.crossings.len() < MAX_CROSSINGS
-            {
+            let below = x_end < m;
+            if self.below == Some(true) && !below && self.crossings.len() < MAX_CROSSINGS {
                 let (mut l, mut r) = (prev_s, s_end);
+                if step.value(l, 0) >= m {
+                    l = step.t_prev.max(self.a);
+                }
                 for _ in 0..50 {
                     let c = 0.5 * (l + r);
                     if step.value(c, 0) < m { l = c } else { r = c }
                 }
                 let tc = 0.5 * (l + r);
                 self.crossings.push((tc, m, step.slope(tc, 0)));
+            }
+            if self.elapsed > 0.0 || q > 0 {
+                self.below = Some(below);
             }
             prev_s = s_end;
             prev_x = x_end;
