@@ -12,7 +12,8 @@ t1 = 0.75 and the paper's parameters otherwise; history: the sliding equilibrium
 The solution is sampled every 0.5 like the Rust run; the error is max |x - x_ref| over the
 samples with t >= 1 against the Rust reference at rtol = atol = 1e-12 (the same measure the
 Rust example prints). Wall time excludes the one-off C compilation (reported separately) and
-is the median of 11 integrations. Steps and RHS evaluations come from an extra, instrumented
+is the median of 11 integrations; the thread's CPU time (time.thread_time) is reported too,
+as it is robust when other jobs share the machine. Steps and RHS evaluations come from an extra, instrumented
 run (3 evaluations per attempted step: BS3 with FSAL; no step is longer than the delay).
 """
 
@@ -86,15 +87,17 @@ def main():
         del dde.try_single_step
         err = max(abs(a - b) for a, (_, b) in zip(xs, samples))
 
-        walls = []
+        walls, cpus = [], []
         for _ in range(11):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             run(dde, p, tol, times)
             walls.append(time.perf_counter() - t0)
-        med = statistics.median(walls)
+            cpus.append(time.thread_time() - c0)
+        med, cpu = statistics.median(walls), statistics.median(cpus)
         print(f"{name} jitcdde rtol=atol={tol:g}: steps {counts['accepted']} "
               f"rejected {counts['tries'] - counts['accepted']} rhs {3 * counts['tries']} "
-              f"max|x err| {err:.3e} median {med * 1e3:.1f} ms (compile {t_compile:.1f} s)",
+              f"max|x err| {err:.3e} median wall {med * 1e3:.1f} ms cpu {cpu * 1e3:.1f} ms "
+              f"(compile {t_compile:.1f} s)",
               flush=True)
 
 

@@ -142,6 +142,20 @@ impl StepView<'_> {
         }
     }
 
+    /// Monomial coefficients `[a0, …, a4]` of component `i` of the dense output in
+    /// `θ = (s − t_prev)/(t − t_prev)`: `x_i = a0 + a1 θ + … + a4 θ⁴`.
+    pub fn poly(&self, i: usize) -> [f64; 5] {
+        let d = self.y.len();
+        let r = |k: usize| self.coef[k * d + i];
+        [
+            r(0),
+            r(1) + r(2),
+            -r(2) + r(3) + r(4),
+            -r(3) - 2.0 * r(4),
+            r(4),
+        ]
+    }
+
     /// Component `i` of the derivative of the dense output at `s`.
     #[inline]
     pub fn slope(&self, s: f64, i: usize) -> f64 {
@@ -219,7 +233,8 @@ pub struct Integrator<S: DelaySystem> {
     nonsti: u32,
     calm: u32,
     // scratch
-    k: Vec<Vec<f64>>,
+    /// Stage vectors, `k[j d .. (j + 1) d]` (Dormand–Prince `k_j`, Rodas4 `g_j`).
+    k: Vec<f64>,
     ytmp: Vec<f64>,
     y1: Vec<f64>,
     xd: Vec<f64>,
@@ -267,7 +282,7 @@ impl<S: DelaySystem> Integrator<S> {
             iasti: 0,
             nonsti: 0,
             calm: 0,
-            k: vec![vec![0.0; d]; 7],
+            k: vec![0.0; 7 * d],
             ytmp: vec![0.0; d],
             y1: vec![0.0; d],
             xd: Vec::new(),
@@ -406,10 +421,11 @@ impl<S: DelaySystem> Integrator<S> {
     fn eval_rhs(&mut self, s: f64, which: Vec2) {
         self.delayed_at(s);
         self.stats.rhs_evals += 1;
+        let d = self.d;
         let (x, out) = match which {
-            Vec2::YtoF => (&self.y, &mut self.f),
-            Vec2::TmpToK(i) => (&self.ytmp, &mut self.k[i]),
-            Vec2::Y1ToK(i) => (&self.y1, &mut self.k[i]),
+            Vec2::YtoF => (&self.y[..], &mut self.f[..]),
+            Vec2::TmpToK(i) => (&self.ytmp[..], &mut self.k[i * d..(i + 1) * d]),
+            Vec2::Y1ToK(i) => (&self.y1[..], &mut self.k[i * d..(i + 1) * d]),
         };
         self.sys.rhs(s, x, &self.xd, out);
     }
@@ -447,7 +463,7 @@ impl<S: DelaySystem> Integrator<S> {
         let mut der2 = 0.0;
         for i in 0..d {
             let sc = self.opts.atol + self.opts.rtol * self.y[i].abs();
-            der2 += ((self.k[1][i] - self.f[i]) / sc).powi(2);
+            der2 += ((self.k[d + i] - self.f[i]) / sc).powi(2);
         }
         let der2 = der2.sqrt() / h;
         let der12 = der2.max(dnf.sqrt());
@@ -546,7 +562,8 @@ impl<S: DelaySystem> Integrator<S> {
                         self.maybe_leave_rosenbrock();
                     } else {
                         self.stats.explicit_steps += 1;
-                        std::mem::swap(&mut self.f, &mut self.k[6]);
+                        let d = self.d;
+                        self.f.copy_from_slice(&self.k[6 * d..7 * d]);
                     }
                     self.f_valid = true;
                     if !self.f.iter().all(|v| v.is_finite()) {
@@ -574,13 +591,13 @@ impl<S: DelaySystem> Integrator<S> {
     fn dopri_step(&mut self, h: f64) -> Trial {
         let d = self.d;
         let t = self.t;
-        self.k[0].copy_from_slice(&self.f);
+        self.k[..d].copy_from_slice(&self.f);
         let rows: [&[f64]; 5] = [&[DP_A21], &DP_A3, &DP_A4, &DP_A5, &DP_A6];
         for (s, row) in rows.iter().enumerate() {
             for i in 0..d {
                 let mut acc = 0.0;
                 for (j, a) in row.iter().enumerate() {
-                    acc += a * self.k[j][i];
+                    acc += a * self.k[j * d + i];
                 }
                 self.ytmp[i] = self.y[i] + h * acc;
             }
@@ -590,7 +607,7 @@ impl<S: DelaySystem> Integrator<S> {
         for i in 0..d {
             let mut acc = 0.0;
             for j in 0..6 {
-                acc += DP_B[j] * self.k[j][i];
+                acc += DP_B[j] * self.k[j * d + i];
             }
             self.y1[i] = self.y[i] + h * acc;
         }
@@ -599,7 +616,7 @@ impl<S: DelaySystem> Integrator<S> {
         for i in 0..d {
             let mut acc = 0.0;
             for j in 0..7 {
-                acc += DP_E[j] * self.k[j][i];
+                acc += DP_E[j] * self.k[j * d + i];
             }
             let sc = self.opts.atol + self.opts.rtol * self.y[i].abs().max(self.y1[i].abs());
             let r = h * acc / sc;
@@ -624,14 +641,14 @@ impl<S: DelaySystem> Integrator<S> {
             // dense output (contd5)
             for i in 0..d {
                 let ydiff = self.y1[i] - self.y[i];
-                let bspl = h * self.k[0][i] - ydiff;
+                let bspl = h * self.k[i] - ydiff;
                 self.dense[i] = self.y[i];
                 self.dense[d + i] = ydiff;
                 self.dense[2 * d + i] = bspl;
-                self.dense[3 * d + i] = ydiff - h * self.k[6][i] - bspl;
+                self.dense[3 * d + i] = ydiff - h * self.k[6 * d + i] - bspl;
                 let mut acc = 0.0;
                 for j in 0..7 {
-                    acc += DP_D[j] * self.k[j][i];
+                    acc += DP_D[j] * self.k[j * d + i];
                 }
                 self.dense[4 * d + i] = h * acc;
             }
@@ -639,7 +656,7 @@ impl<S: DelaySystem> Integrator<S> {
             if self.opts.method == Method::Auto {
                 let (mut num, mut den) = (0.0, 0.0);
                 for i in 0..d {
-                    num += (self.k[6][i] - self.k[5][i]).powi(2);
+                    num += (self.k[6 * d + i] - self.k[5 * d + i]).powi(2);
                     den += (self.y1[i] - self.ytmp[i]).powi(2);
                 }
                 if den > 0.0 {
@@ -698,9 +715,10 @@ impl<S: DelaySystem> Integrator<S> {
             self.ytmp.copy_from_slice(&self.y);
             self.delayed_at(t);
             self.stats.rhs_evals += 1;
-            self.sys.rhs(t + dt, &self.ytmp, &self.xd, &mut self.k[6]);
+            self.sys
+                .rhs(t + dt, &self.ytmp, &self.xd, &mut self.k[6 * d..7 * d]);
             for i in 0..d {
-                self.dfdt[i] += (self.k[6][i] - self.f[i]) / dt;
+                self.dfdt[i] += (self.k[6 * d + i] - self.f[i]) / dt;
             }
         }
         let fac0 = 1.0 / (RO_GAMMA * h);
@@ -717,9 +735,9 @@ impl<S: DelaySystem> Integrator<S> {
         // g_i are stored in k[0..6].
         // stage 1
         for i in 0..d {
-            self.k[0][i] = self.f[i] + h * RO_D[0] * self.dfdt[i];
+            self.k[i] = self.f[i] + h * RO_D[0] * self.dfdt[i];
         }
-        lu_solve(d, &self.lu, &self.piv, &mut self.k[0]);
+        lu_solve(d, &self.lu, &self.piv, &mut self.k[..d]);
         let a_rows: [&[f64]; 4] = [&[RO_A21], &RO_A3, &RO_A4, &RO_A5];
         let c_rows: [&[f64]; 5] = [&[RO_C21], &RO_C3, &RO_C4, &RO_C5, &RO_C6];
         for s in 1..6 {
@@ -729,13 +747,13 @@ impl<S: DelaySystem> Integrator<S> {
                 for i in 0..d {
                     let mut acc = self.y[i];
                     for (j, a) in row.iter().enumerate() {
-                        acc += a * self.k[j][i];
+                        acc += a * self.k[j * d + i];
                     }
                     self.ytmp[i] = acc;
                 }
             } else {
                 for i in 0..d {
-                    self.ytmp[i] += self.k[4][i];
+                    self.ytmp[i] += self.k[4 * d + i];
                 }
             }
             self.eval_rhs(t + RO_C[s] * h, Vec2::TmpToK(s));
@@ -744,16 +762,16 @@ impl<S: DelaySystem> Integrator<S> {
             for i in 0..d {
                 let mut acc = 0.0;
                 for (j, c) in crow.iter().enumerate() {
-                    acc += c * self.k[j][i];
+                    acc += c * self.k[j * d + i];
                 }
-                self.k[s][i] += acc / h + h * dcoef * self.dfdt[i];
+                self.k[s * d + i] += acc / h + h * dcoef * self.dfdt[i];
             }
-            lu_solve(d, &self.lu, &self.piv, &mut self.k[s]);
+            lu_solve(d, &self.lu, &self.piv, &mut self.k[s * d..(s + 1) * d]);
         }
         for i in 0..d {
-            self.y1[i] = self.ytmp[i] + self.k[5][i];
+            self.y1[i] = self.ytmp[i] + self.k[5 * d + i];
         }
-        let err = self.weighted_norm(&self.k[5]);
+        let err = self.weighted_norm(&self.k[5 * d..6 * d]);
         if !err.is_finite() || !self.y1.iter().all(|v| v.is_finite()) {
             return Trial::NotFinite;
         }
@@ -776,8 +794,8 @@ impl<S: DelaySystem> Integrator<S> {
                 let mut q3 = 0.0;
                 let mut q4 = 0.0;
                 for j in 0..5 {
-                    q3 += RO_D2[j] * self.k[j][i];
-                    q4 += RO_D3[j] * self.k[j][i];
+                    q3 += RO_D2[j] * self.k[j * d + i];
+                    q4 += RO_D3[j] * self.k[j * d + i];
                 }
                 self.dense[i] = self.y[i];
                 self.dense[d + i] = self.y1[i] - self.y[i];

@@ -9,7 +9,9 @@
 //! t1 = 0.75, paper parameters otherwise; history = equilibrium + (0.01, 0, 0)) it integrates
 //! [0, 1000] at rtol = atol = 1e-12 (reference, written to `out_dir/reference_<case>.csv` as
 //! t, x, u, z every 0.5) and at rtol = atol = 1e-8, and prints steps, RHS evaluations, the
-//! max error of x over the samples, and the median wall time of 11 runs.
+//! max error of x over the samples with t ≥ 1 (as the jitcdde script), and the medians of
+//! 11 runs of the wall time and of the thread's CPU time (`/proc/thread-self/schedstat`,
+//! robust when other jobs share the machine).
 
 use model::Params;
 use model::simulation::{Method, SimulationOptions, simulate};
@@ -51,25 +53,28 @@ fn main() -> std::io::Result<()> {
                 .timeseries
                 .iter()
                 .zip(&reference.timeseries)
+                .filter(|(a, _)| a[0] >= 1.0)
                 .map(|(a, b)| (a[1] - b[1]).abs())
                 .fold(0.0, f64::max);
-            let mut times: Vec<f64> = (0..11)
+            let (mut wall, mut cpu): (Vec<f64>, Vec<f64>) = (0..11)
                 .map(|_| {
-                    let t0 = Instant::now();
+                    let (t0, c0) = (Instant::now(), cpu_seconds());
                     let s = simulate(&p, &[], &o);
                     std::hint::black_box(&s);
-                    t0.elapsed().as_secs_f64()
+                    (t0.elapsed().as_secs_f64(), cpu_seconds() - c0)
                 })
-                .collect();
-            times.sort_by(f64::total_cmp);
+                .unzip();
+            wall.sort_by(f64::total_cmp);
+            cpu.sort_by(f64::total_cmp);
             println!(
-                "{name} {method:?}: method {} steps {} rejected {} rhs {} jac {} max|x err| {err:.3e} median {:.3} ms; summary {:?}",
+                "{name} {method:?}: method {} steps {} rejected {} rhs {} jac {} max|x err| {err:.3e} median wall {:.2} ms cpu {:.2} ms; summary {:?}",
                 sim.method,
                 sim.steps,
                 sim.rejected,
                 sim.rhs_evals,
                 sim.jac_evals,
-                times[5] * 1e3,
+                wall[5] * 1e3,
+                cpu[5] * 1e3,
                 sim.summary
             );
         }
@@ -79,4 +84,13 @@ fn main() -> std::io::Result<()> {
         );
     }
     Ok(())
+}
+
+/// CPU time of this thread in seconds (first field of `/proc/thread-self/schedstat`, in ns);
+/// NaN where that file does not exist.
+fn cpu_seconds() -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .map_or(f64::NAN, |ns| ns * 1e-9)
 }

@@ -108,7 +108,8 @@ impl Default for SimulationOptions {
 ///
 /// Extremes are exact up to the dense output: interior extrema of `x` and `u` are located as
 /// sign changes of the dense derivative and refined by bisection. The stick fraction is the
-/// measure of `{|vr| ≤ stick_tol}` by the midpoint rule on 8 sub-intervals per step.
+/// measure of `{|vr| ≤ stick_tol}` by the midpoint rule on 8 sub-intervals per step; the
+/// mean of `x` integrates the dense polynomials exactly.
 ///
 /// `period`: upward crossings of `x` through its window mean `m` are detected on line against
 /// the running mean `m(t)` of `x` over `[a, t]` and moved to the final mean by one Newton
@@ -472,67 +473,61 @@ impl Accumulator {
             return;
         }
         self.seen = true;
+        let h = step.t - step.t_prev;
+        let (px, pu) = (step.poly(0), step.poly(1));
+        let at = |s: f64| (s - step.t_prev) / h;
+        let (th_lo, th_hi) = (at(lo), at(hi));
         // endpoints and interior extrema of x (where x' changes sign) and u (where u' does)
-        for s in [lo, hi] {
-            self.note_x(s, step.value(s, 0));
-            self.note_u(step.value(s, 1));
+        for (s, th) in [(lo, th_lo), (hi, th_hi)] {
+            self.note_x(s, horner(&px, th));
+            self.note_u(horner(&pu, th));
         }
-        for comp in 0..2 {
-            if let Some(r) = slope_root(step, comp, lo, hi) {
-                if comp == 0 {
-                    self.note_x(r, step.value(r, 0));
-                } else {
-                    self.note_u(step.value(r, 1));
-                }
-            }
+        if let Some(th) = slope_root(&px, th_lo, th_hi) {
+            self.note_x(step.t_prev + th * h, horner(&px, th));
+        }
+        if let Some(th) = slope_root(&pu, th_lo, th_hi) {
+            self.note_u(horner(&pu, th));
         }
         if hi <= lo {
             return;
         }
-        // stick fraction, integral of x (composite Simpson on 8 panels), mean crossings
+        // stick fraction (midpoint rule on 8 panels), mean crossings on the panel ends
         const N: usize = 8;
-        let w = (hi - lo) / N as f64;
-        let mut simpson = 0.0;
-        let mut prev_s = lo;
-        let mut prev_x = step.value(lo, 0);
+        let w = (th_hi - th_lo) / N as f64;
+        let mut prev_th = th_lo;
+        let m = if self.elapsed > 0.0 {
+            self.integral / self.elapsed
+        } else {
+            horner(&px, th_lo)
+        };
         for q in 0..N {
-            let s_mid = lo + (q as f64 + 0.5) * w;
-            let s_end = lo + (q + 1) as f64 * w;
-            let x_mid = step.value(s_mid, 0);
-            let x_end = step.value(s_end, 0);
-            simpson += (prev_x + 4.0 * x_mid + x_end) * w / 6.0;
-            let u_mid = step.value(s_mid, 1);
+            let th_mid = th_lo + (q as f64 + 0.5) * w;
+            let th_end = th_lo + (q + 1) as f64 * w;
+            let u_mid = horner(&pu, th_mid);
             if (self.vb - u_mid).abs() <= self.stick_tol {
-                self.stick_time += w;
+                self.stick_time += w * h;
             }
             self.note_u(u_mid);
             // upward crossing of the running mean: the side of the mean is remembered from
             // sample to sample, so a drift of the mean between steps cannot hide a crossing
-            let m = if self.elapsed > 0.0 {
-                self.integral / self.elapsed
-            } else {
-                prev_x
-            };
-            let below = x_end < m;
+            let below = horner(&px, th_end) < m;
             if self.below == Some(true) && !below && self.crossings.len() < MAX_CROSSINGS {
-                let (mut l, mut r) = (prev_s, s_end);
-                if step.value(l, 0) >= m {
-                    l = step.t_prev.max(self.a);
+                let (mut l, mut r) = (prev_th, th_end);
+                if horner(&px, l) >= m {
+                    l = th_lo;
                 }
                 for _ in 0..50 {
                     let c = 0.5 * (l + r);
-                    if step.value(c, 0) < m { l = c } else { r = c }
+                    if horner(&px, c) < m { l = c } else { r = c }
                 }
-                let tc = 0.5 * (l + r);
-                self.crossings.push((tc, m, step.slope(tc, 0)));
+                let th = 0.5 * (l + r);
+                self.crossings
+                    .push((step.t_prev + th * h, m, horner_slope(&px, th) / h));
             }
-            if self.elapsed > 0.0 || q > 0 {
-                self.below = Some(below);
-            }
-            prev_s = s_end;
-            prev_x = x_end;
+            self.below = Some(below);
+            prev_th = th_end;
         }
-        self.integral += simpson;
+        self.integral += h * (antiderivative(&px, th_hi) - antiderivative(&px, th_lo));
         self.elapsed += hi - lo;
     }
 
@@ -586,16 +581,34 @@ impl Accumulator {
     }
 }
 
-/// A root of the dense derivative of component `comp` in `[lo, hi]` where it changes sign.
-fn slope_root(step: &StepView, comp: usize, lo: f64, hi: f64) -> Option<f64> {
-    let (fl, fh) = (step.slope(lo, comp), step.slope(hi, comp));
+/// `p(θ) = p0 + p1 θ + … + p4 θ⁴`.
+#[inline]
+fn horner(p: &[f64; 5], th: f64) -> f64 {
+    (((p[4] * th + p[3]) * th + p[2]) * th + p[1]) * th + p[0]
+}
+
+/// `p'(θ)`.
+#[inline]
+fn horner_slope(p: &[f64; 5], th: f64) -> f64 {
+    ((4.0 * p[4] * th + 3.0 * p[3]) * th + 2.0 * p[2]) * th + p[1]
+}
+
+/// `∫_0^θ p`.
+#[inline]
+fn antiderivative(p: &[f64; 5], th: f64) -> f64 {
+    ((((p[4] / 5.0 * th + p[3] / 4.0) * th + p[2] / 3.0) * th + p[1] / 2.0) * th + p[0]) * th
+}
+
+/// A root of `p'` in `[lo, hi]` where it changes sign, by bisection.
+fn slope_root(p: &[f64; 5], lo: f64, hi: f64) -> Option<f64> {
+    let (fl, fh) = (horner_slope(p, lo), horner_slope(p, hi));
     if hi <= lo || fl == 0.0 || fl.signum() == fh.signum() {
         return None;
     }
     let (mut l, mut r) = (lo, hi);
     for _ in 0..50 {
         let c = 0.5 * (l + r);
-        if step.slope(c, comp).signum() == fl.signum() {
+        if horner_slope(p, c).signum() == fl.signum() {
             l = c
         } else {
             r = c
