@@ -508,9 +508,16 @@ impl<S: DelaySystem> Integrator<S> {
                 };
                 break;
             }
-            while self.bp_next < self.breakpoints.len() && self.breakpoints[self.bp_next] <= self.t
+            // breakpoints closer than the smallest resolvable step count as reached
+            let hmin = 16.0 * f64::EPSILON * self.t.abs().max(1.0);
+            while self.bp_next < self.breakpoints.len()
+                && self.breakpoints[self.bp_next] <= self.t + hmin
             {
                 self.bp_next += 1;
+            }
+            if t_end - self.t <= hmin {
+                self.t = t_end;
+                break;
             }
             let mut stop = t_end;
             if let Some(&b) = self.breakpoints.get(self.bp_next) {
@@ -523,7 +530,6 @@ impl<S: DelaySystem> Integrator<S> {
             if hit {
                 h = rem;
             }
-            let hmin = 16.0 * f64::EPSILON * self.t.abs().max(1.0);
             if h < hmin || !h.is_finite() {
                 self.status = if nonfinite_streak {
                     Status::NotFinite { t: self.t }

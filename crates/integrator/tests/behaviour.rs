@@ -247,3 +247,21 @@ fn work_statistics() {
     snap += &format!("stiff k = 1e4, Auto ({}): {:?}\n", s.method_used, s.stats);
     insta::assert_snapshot!(snap);
 }
+
+/// Stops and switches closer than the smallest resolvable step are reached, not failures.
+#[test]
+fn nearly_coincident_stops_are_reached() {
+    let mut it = Integrator::new(
+        scalar(1.0),
+        0.0,
+        InitialFunction::Constant(vec![1.0]),
+        Options::default(),
+    );
+    assert!(it.advance_to(1.0, &mut |_| {}).is_ok());
+    it.set_system(scalar(2.0));
+    assert!(it.advance_to(1.0 + 1e-15, &mut |_| {}).is_ok());
+    it.set_system(scalar(1.0));
+    // the propagated breakpoints of the two switches (2, 2 + 1e-15, …) nearly coincide
+    assert!(it.advance_to(5.0, &mut |_| {}).is_ok(), "{}", it.status());
+    assert_eq!(it.time(), 5.0);
+}
