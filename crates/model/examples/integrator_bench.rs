@@ -8,7 +8,7 @@
 //! For each case (kc1 = 2, vb = 0.18: stick-slip; kc1 = 9, vb = 0.1: small pure-slip cycle;
 //! t1 = 0.75, paper parameters otherwise; history = equilibrium + (0.01, 0, 0)) it integrates
 //! [0, 1000] at rtol = atol = 1e-12 (reference, written to `out_dir/reference_<case>.csv` as
-//! t, x, u, z every 0.5) and at rtol = atol = 1e-8, and prints steps, RHS evaluations, the
+//! t, x, u, z every 0.5) and at rtol = atol = 1e-8 (and 3e-9), and prints steps, RHS evaluations, the
 //! max error of x over the samples with t ≥ 1 (as the jitcdde script), and the medians of
 //! 11 runs of the wall time and of the thread's CPU time (`/proc/thread-self/schedstat`,
 //! robust when other jobs share the machine).
@@ -45,8 +45,15 @@ fn main() -> std::io::Result<()> {
         for r in &reference.timeseries {
             writeln!(f, "{:.17e},{:.17e},{:.17e},{:.17e}", r[0], r[1], r[2], r[3])?;
         }
-        for method in [Method::Auto, Method::Explicit, Method::Rosenbrock] {
-            let o = opts(1e-8, method);
+        let runs = [
+            (Method::Auto, 1e-8),
+            (Method::Explicit, 1e-8),
+            (Method::Rosenbrock, 1e-8),
+            (Method::Auto, 3e-9),
+            (Method::Explicit, 3e-9),
+        ];
+        for (method, tol) in runs {
+            let o = opts(tol, method);
             let sim = simulate(&p, &[], &o);
             assert!(sim.status.is_ok(), "{}", sim.status);
             let err = sim
@@ -67,7 +74,7 @@ fn main() -> std::io::Result<()> {
             wall.sort_by(f64::total_cmp);
             cpu.sort_by(f64::total_cmp);
             println!(
-                "{name} {method:?}: method {} steps {} rejected {} rhs {} jac {} max|x err| {err:.3e} median wall {:.2} ms cpu {:.2} ms; summary {:?}",
+                "{name} {method:?} rtol=atol={tol:e}: method {} steps {} rejected {} rhs {} jac {} max|x err| {err:.3e} median wall {:.2} ms cpu {:.2} ms; summary {:?}",
                 sim.method,
                 sim.steps,
                 sim.rejected,
