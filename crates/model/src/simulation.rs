@@ -136,7 +136,8 @@ pub struct Summary {
     pub u_min: f64,
     /// Mean time between upward crossings of x through its window mean; `None` if not oscillating.
     pub period: Option<f64>,
-    /// Whether vr = vb − u reached 0 within `stick_tol`.
+    /// Whether vr = vb − u reached 0 within `stick_tol` (at a sample, at an extremum of u, or
+    /// by changing sign between samples).
     pub stick: bool,
     /// Share of the window with |vr| ≤ stick_tol.
     pub stick_fraction: f64,
@@ -495,6 +496,7 @@ impl Accumulator {
         const N: usize = 8;
         let w = (th_hi - th_lo) / N as f64;
         let mut prev_th = th_lo;
+        let mut prev_vr = self.vb - horner(&pu, th_lo);
         let m = if self.elapsed > 0.0 {
             self.integral / self.elapsed
         } else {
@@ -508,6 +510,12 @@ impl Accumulator {
                 self.stick_time += w * h;
             }
             self.note_u(u_mid);
+            // vr changing sign between samples has passed through 0: that is sticking too
+            let vr_end = self.vb - horner(&pu, th_end);
+            if (prev_vr > 0.0 && vr_end < 0.0) || (prev_vr < 0.0 && vr_end > 0.0) {
+                self.stick = true;
+            }
+            prev_vr = vr_end;
             // upward crossing of the running mean: the side of the mean is remembered from
             // sample to sample, so a drift of the mean between steps cannot hide a crossing
             let below = horner(&px, th_end) < m;
