@@ -22,6 +22,7 @@ import math
 import statistics
 import sys
 import time
+import warnings
 
 import symengine
 from jitcdde import jitcdde, t, y  # noqa: F401  (t kept for clarity of the model)
@@ -62,6 +63,8 @@ def run(dde, p, tol, sample_times):
 
 
 def main():
+    # constant_past on a reused integrator warns that it replaces the old past: intended here
+    warnings.filterwarnings("ignore", message="The spline already contains points")
     ref_dir = sys.argv[1] if len(sys.argv) > 1 else "target/bench"
     tol = 1e-8
     for name, kc1, vb in CASES:
