@@ -265,3 +265,32 @@ fn nearly_coincident_stops_are_reached() {
     assert!(it.advance_to(5.0, &mut |_| {}).is_ok(), "{}", it.status());
     assert_eq!(it.time(), 5.0);
 }
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+        /// Two independent methods agree on random scalar DDEs x' = a x + b x(t − τ) with a
+        /// non-constant history, at tight tolerances, to a tolerance-scaled bound.
+        #[test]
+        fn dormand_prince_and_rodas4_agree(
+            a in -2.0..0.5f64, b in -2.0..2.0f64, tau in 0.2..2.0f64, w in 0.5..3.0f64,
+        ) {
+            let sys = LinearDde::new(Matrix::from_rows(&[&[a]]), vec![(tau, Matrix::from_rows(&[&[b]]))]).unwrap();
+            let history = InitialFunction::Function(std::sync::Arc::new(move |t: f64, x: &mut [f64]| x[0] = (w * t).cos()));
+            let mut p = Problem::new(sys, 0.0, 5.0, history);
+            p.output_interval = Some(0.25);
+            let tight = |m| Options { method: m, rtol: 1e-10, atol: 1e-12, ..Options::default() };
+            let e = solve(&p, &tight(Method::Explicit));
+            let r = solve(&p, &tight(Method::Rosenbrock));
+            prop_assert!(e.status.is_ok() && r.status.is_ok());
+            prop_assert_eq!(e.times.len(), r.times.len());
+            let scale = e.states.iter().map(|x| x[0].abs()).fold(1.0, f64::max);
+            for (x, y) in e.states.iter().zip(&r.states) {
+                prop_assert!((x[0] - y[0]).abs() <= 1e-7 * scale, "{} vs {}", x[0], y[0]);
+            }
+        }
+    }
+}
