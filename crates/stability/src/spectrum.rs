@@ -1,0 +1,469 @@
+//! Rightmost characteristic roots: eigenvalues of the discretised generator
+//! ([`crate::generator`]) refined by Newton's method on `det Δ(s) = 0`.
+//!
+//! 1. Build the (reduced) generator `A_N` and compute all its eigenvalues with faer's dense
+//!    real eigenvalue solver (Hessenberg + multishift QR), sequentially (`Par::Seq`): the
+//!    callers run many points in parallel, faer must not nest its own parallelism inside.
+//! 2. Take the candidates with `Im ≥ 0` (one per conjugate pair), rightmost first, and refine
+//!    each by Newton on `det Δ(s)` (derivative by Jacobi's formula, `dde`). A candidate is kept
+//!    if Newton converges (last step `≤ tol·max(1, |s|)`) with a relative residual
+//!    `|det Δ(s)| / scale(s) ≤ residual_tol` ([`dde::LinearDde::determinant_scale`]); it is
+//!    dropped as *spurious* if Newton fails, the residual stays large, or it lands on a root
+//!    already found. Refinement stops once `roots` roots are kept and the remaining candidates
+//!    lie left of both the imaginary axis and every kept root.
+//! 3. Adaptive `N` (`Options::nodes = None`): `N = min_nodes, ⌈1.5 N⌉, …` until two
+//!    consecutive resolutions give the same refined rightmost roots (to `tol·max(1, |s|)`) and
+//!    the same unstable count; the result reports the last `N`. Because every reported root is
+//!    Newton-refined, its accuracy is that of Newton (≈ machine precision times its condition),
+//!    not that of the discretisation; `N` only has to be large enough for no rightmost root to
+//!    be missing.
+//!
+//! Known limits: a multiple root is reported once (its extra copies count as spurious), and
+//! `n_unstable` counts it once per conjugate pair member.
+
+use crate::StabilityError;
+use crate::generator::{Discretisation, GeneratorScratch, generator_dim};
+use dde::{Complex64, LinearDde, Status, complex_det_and_derivative};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::evd::{self, ComputeEigenvectors};
+use faer::{Col, Mat, Par};
+
+/// Options of the spectral computation. Defaults in brackets.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Options {
+    /// Fixed number of Chebyshev intervals `N`; `None` chooses `N` adaptively [None].
+    pub nodes: Option<usize>,
+    /// Accuracy of the reported roots, absolute for `|s| ≤ 1` and relative above [1e-10].
+    pub tol: f64,
+    /// Largest relative residual `|det Δ(s)| / scale(s)` of a kept root [1e-8].
+    pub residual_tol: f64,
+    /// First `N` of the adaptive sequence [8].
+    pub min_nodes: usize,
+    /// Largest `N` of the adaptive sequence [200].
+    pub max_nodes: usize,
+    /// Number of rightmost roots reported (every root with `Re > 0` is reported as well) [3].
+    pub roots: usize,
+    /// Newton iterations per candidate [40].
+    pub max_newton: usize,
+    /// Reduced or full generator [`Discretisation::Reduced`].
+    pub discretisation: Discretisation,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            nodes: None,
+            tol: 1e-10,
+            residual_tol: 1e-8,
+            min_nodes: 8,
+            max_nodes: 200,
+            roots: 3,
+            max_newton: 40,
+            discretisation: Discretisation::Reduced,
+        }
+    }
+}
+
+impl Options {
+    /// Check every option; the error names the first one out of range.
+    pub fn validate(&self) -> Result<(), StabilityError> {
+        let bad = |name: &'static str, value: f64, allowed: &'static str| {
+            Err(StabilityError::InvalidOption {
+                name,
+                value,
+                allowed,
+            })
+        };
+        if !(self.tol.is_finite() && self.tol > 0.0) {
+            return bad("tol", self.tol, "finite and > 0");
+        }
+        if !(self.residual_tol.is_finite() && self.residual_tol > 0.0) {
+            return bad("residual_tol", self.residual_tol, "finite and > 0");
+        }
+        if self.min_nodes < 2 {
+            return bad("min_nodes", self.min_nodes as f64, ">= 2");
+        }
+        if self.max_nodes < self.min_nodes {
+            return bad("max_nodes", self.max_nodes as f64, ">= min_nodes");
+        }
+        if let Some(n) = self.nodes
+            && n < 1
+        {
+            return bad("nodes", n as f64, ">= 1");
+        }
+        if self.roots < 1 {
+            return bad("roots", self.roots as f64, ">= 1");
+        }
+        if self.max_newton < 1 {
+            return bad("max_newton", self.max_newton as f64, ">= 1");
+        }
+        Ok(())
+    }
+}
+
+/// One refined characteristic root.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Root {
+    /// The root `s` (`Im s ≥ 0`; its conjugate is a root too).
+    pub value: Complex64,
+    /// Relative residual `|det Δ(s)| / scale(s)`.
+    pub residual: f64,
+    /// Size of the last Newton step (an estimate of the error in `s`).
+    pub error: f64,
+    /// Distance from the discretisation eigenvalue it was refined from.
+    pub moved: f64,
+}
+
+/// The rightmost characteristic roots of a linear DDE.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Spectrum {
+    /// Rightmost roots, one per conjugate pair (`Im ≥ 0`), real part descending.
+    pub roots: Vec<Root>,
+    /// Number of roots with `Re > 0` (a non-real pair counts twice).
+    pub n_unstable: usize,
+    /// Chebyshev `N` of the last discretisation (0 for an ODE: no history to discretise).
+    pub nodes: usize,
+    /// Largest relative residual over the reported roots.
+    pub residual: f64,
+    /// Candidates refined and dropped as spurious (in the last discretisation).
+    pub spurious: usize,
+    /// Eigenvalue problems solved.
+    pub solves: usize,
+    /// `Ok`, or `NoConvergence` if the adaptive `N` reached `max_nodes` without the rightmost
+    /// roots settling (the roots of the last `N` are still reported).
+    pub status: Status,
+}
+
+impl Default for Spectrum {
+    fn default() -> Self {
+        Self {
+            roots: Vec::new(),
+            n_unstable: 0,
+            nodes: 0,
+            residual: 0.0,
+            spurious: 0,
+            solves: 0,
+            status: Status::Ok,
+        }
+    }
+}
+
+impl Spectrum {
+    /// The rightmost root, if any was found.
+    pub fn rightmost(&self) -> Option<Complex64> {
+        self.roots.first().map(|r| r.value)
+    }
+
+    /// Real part of the rightmost root (`−∞` if none was found).
+    pub fn spectral_abscissa(&self) -> f64 {
+        self.rightmost().map_or(f64::NEG_INFINITY, |s| s.re)
+    }
+}
+
+/// Reusable memory for [`rightmost_roots_with`]: after the first few points of a loop no call
+/// allocates (buffers only grow when a larger `N` than ever before is needed).
+pub struct Workspace {
+    gen_scratch: GeneratorScratch,
+    mat: Mat<f64>,
+    re: Col<f64>,
+    im: Col<f64>,
+    stack: Option<MemBuffer>,
+    stack_bytes: usize,
+    cand: Vec<Complex64>,
+    prev: Vec<Root>,
+    det_m: Vec<Complex64>,
+    det_dm: Vec<Complex64>,
+    det_scratch: Vec<Complex64>,
+}
+
+impl std::fmt::Debug for Workspace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Workspace")
+            .field("capacity", &self.mat.nrows())
+            .field("stack_bytes", &self.stack_bytes)
+            .finish()
+    }
+}
+
+impl Default for Workspace {
+    fn default() -> Self {
+        Self {
+            gen_scratch: GeneratorScratch::default(),
+            mat: Mat::zeros(0, 0),
+            re: Col::zeros(0),
+            im: Col::zeros(0),
+            stack: None,
+            stack_bytes: 0,
+            cand: Vec::new(),
+            prev: Vec::new(),
+            det_m: Vec::new(),
+            det_dm: Vec::new(),
+            det_scratch: Vec::new(),
+        }
+    }
+}
+
+impl Workspace {
+    /// An empty workspace (grows on first use).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn ensure(&mut self, n: usize, d: usize) {
+        if self.mat.nrows() < n {
+            self.mat = Mat::zeros(n, n);
+            self.re = Col::zeros(n);
+            self.im = Col::zeros(n);
+        }
+        let req = evd::evd_scratch::<f64>(
+            n,
+            ComputeEigenvectors::No,
+            ComputeEigenvectors::No,
+            Par::Seq,
+            Default::default(),
+        );
+        let bytes = req.size_bytes() + req.align_bytes();
+        if self.stack.is_none() || self.stack_bytes < bytes {
+            self.stack = Some(MemBuffer::new(req));
+            self.stack_bytes = bytes;
+        }
+        let z = Complex64::new(0.0, 0.0);
+        for v in [&mut self.det_m, &mut self.det_dm, &mut self.det_scratch] {
+            v.resize(d * d, z);
+        }
+    }
+
+    /// `det Δ(s)` and its derivative, without allocating.
+    pub fn determinant(&mut self, dde: &LinearDde, s: Complex64) -> (Complex64, Complex64) {
+        let d = dde.dim();
+        let z = Complex64::new(0.0, 0.0);
+        for v in [&mut self.det_m, &mut self.det_dm, &mut self.det_scratch] {
+            v.resize(d * d, z);
+        }
+        dde.characteristic_matrix_into(s, &mut self.det_m);
+        dde.characteristic_matrix_derivative_into(s, &mut self.det_dm);
+        complex_det_and_derivative(d, &self.det_m, &self.det_dm, &mut self.det_scratch)
+    }
+
+    /// Eigenvalues (`Im ≥ 0`, rightmost first) of the generator with `n` nodes into `self.cand`.
+    fn eigenvalues(
+        &mut self,
+        dde: &LinearDde,
+        n: usize,
+        kind: Discretisation,
+    ) -> Result<(), StabilityError> {
+        let dim = generator_dim(dde, n, kind);
+        self.ensure(dim, dde.dim());
+        self.gen_scratch.build(
+            dde,
+            n,
+            kind,
+            self.mat.as_mut().submatrix_mut(0, 0, dim, dim),
+        );
+        let Some(buf) = self.stack.as_mut() else {
+            return Err(StabilityError::Eigenvalues { dim });
+        };
+        let stack = MemStack::new(buf);
+        evd::evd_real::<f64>(
+            self.mat.as_ref().submatrix(0, 0, dim, dim),
+            self.re.as_mut().subrows_mut(0, dim).as_diagonal_mut(),
+            self.im.as_mut().subrows_mut(0, dim).as_diagonal_mut(),
+            None,
+            None,
+            Par::Seq,
+            stack,
+            Default::default(),
+        )
+        .map_err(|_| StabilityError::Eigenvalues { dim })?;
+        self.cand.clear();
+        for i in 0..dim {
+            let (re, im) = (self.re[i], self.im[i]);
+            if im >= 0.0 && re.is_finite() && im.is_finite() {
+                self.cand.push(Complex64::new(re, im));
+            }
+        }
+        self.cand.sort_by(|a, b| b.re.total_cmp(&a.re));
+        Ok(())
+    }
+
+    /// Newton on `det Δ(s) = 0` from `s0`; `Some(root)` if it converged (before the residual
+    /// test).
+    pub fn newton(
+        &mut self,
+        dde: &LinearDde,
+        s0: Complex64,
+        tol: f64,
+        max_iter: usize,
+    ) -> Option<Root> {
+        let mut s = s0;
+        let mut last = f64::INFINITY;
+        for _ in 0..max_iter {
+            let (f, df) = self.determinant(dde, s);
+            if f == Complex64::new(0.0, 0.0) {
+                last = 0.0;
+                break;
+            }
+            if !(df.norm() > 0.0) {
+                return None;
+            }
+            let mut step = f / df;
+            let lim = 0.5 * s.norm().max(1.0);
+            if step.norm() > lim {
+                step *= lim / step.norm();
+            }
+            let size = step.norm();
+            s -= step;
+            if !(s.re.is_finite() && s.im.is_finite()) {
+                return None;
+            }
+            let scale = s.norm().max(1.0);
+            // converged, or at the rounding floor (a step no longer shrinking once tiny)
+            let stalled = size <= tol * scale && size >= 0.5 * last;
+            last = size;
+            if size <= 1e-3 * tol * scale || stalled {
+                break;
+            }
+        }
+        if !(last <= tol * s.norm().max(1.0)) {
+            return None;
+        }
+        if s.im < 0.0 {
+            s = s.conj();
+        }
+        if s.im.abs() <= tol * s.norm().max(1.0) {
+            s.im = 0.0;
+        }
+        let (f, _) = self.determinant(dde, s);
+        let residual = f.norm() / dde.determinant_scale(s);
+        Some(Root {
+            value: s,
+            residual,
+            error: last,
+            moved: (s - s0).norm(),
+        })
+    }
+
+    /// Refine the candidates of the last eigenvalue solve into `out`.
+    fn refine(&mut self, dde: &LinearDde, opts: &Options, out: &mut Spectrum) {
+        out.roots.clear();
+        out.spurious = 0;
+        let mut leftmost_kept = f64::INFINITY;
+        for k in 0..self.cand.len() {
+            let c = self.cand[k];
+            if out.roots.len() >= opts.roots && c.re < 0.0 && c.re < leftmost_kept {
+                break;
+            }
+            let root = self
+                .newton(dde, c, opts.tol, opts.max_newton)
+                .filter(|r| r.residual <= opts.residual_tol);
+            let Some(root) = root else {
+                out.spurious += 1;
+                continue;
+            };
+            let dup_tol = 1e-6 * root.value.norm().max(1.0);
+            if out
+                .roots
+                .iter()
+                .any(|r| (r.value - root.value).norm() <= dup_tol)
+            {
+                out.spurious += 1;
+                continue;
+            }
+            leftmost_kept = leftmost_kept.min(root.value.re);
+            out.roots.push(root);
+        }
+        out.roots.sort_by(|a, b| {
+            b.value
+                .re
+                .total_cmp(&a.value.re)
+                .then(a.value.im.total_cmp(&b.value.im))
+        });
+        let n_pos = out.roots.iter().filter(|r| r.value.re > 0.0).count();
+        out.roots.truncate(opts.roots.max(n_pos));
+        out.n_unstable = out
+            .roots
+            .iter()
+            .filter(|r| r.value.re > 0.0)
+            .map(|r| if r.value.im == 0.0 { 1 } else { 2 })
+            .sum();
+        out.residual = out.roots.iter().fold(0.0, |m, r| m.max(r.residual));
+    }
+}
+
+fn same_roots(a: &[Root], b: &Spectrum, n_unstable_a: usize, tol: f64) -> bool {
+    n_unstable_a == b.n_unstable
+        && a.len() == b.roots.len()
+        && a.iter()
+            .zip(&b.roots)
+            .all(|(x, y)| (x.value - y.value).norm() <= tol * x.value.norm().max(1.0))
+}
+
+/// The rightmost roots of `dde` (one call; allocates a [`Workspace`]).
+///
+/// ```
+/// use dde::{LinearDde, Matrix};
+/// // x' = −x(t − 1): rightmost roots W_k(−1), the first ≈ −0.3181 + 1.3372i
+/// let dde = LinearDde::new(Matrix::zeros(1), vec![(1.0, Matrix::from_rows(&[&[-1.0]]))]).unwrap();
+/// let sp = stability::rightmost_roots(&dde, &stability::Options::default()).unwrap();
+/// let s = sp.roots[0].value;
+/// assert!((s.re + 0.318131505204764).abs() < 1e-10 && (s.im - 1.337235701430689).abs() < 1e-10);
+/// assert_eq!(sp.n_unstable, 0);
+/// ```
+pub fn rightmost_roots(dde: &LinearDde, opts: &Options) -> Result<Spectrum, StabilityError> {
+    let mut ws = Workspace::new();
+    let mut out = Spectrum::default();
+    rightmost_roots_with(dde, opts, &mut ws, &mut out)?;
+    Ok(out)
+}
+
+/// The rightmost roots of `dde` into `out`, with reusable scratch `ws` (allocation-free once
+/// `ws` and `out` have grown to the sizes a loop needs).
+pub fn rightmost_roots_with(
+    dde: &LinearDde,
+    opts: &Options,
+    ws: &mut Workspace,
+    out: &mut Spectrum,
+) -> Result<(), StabilityError> {
+    opts.validate()?;
+    out.solves = 0;
+    out.status = Status::Ok;
+    if dde.terms().is_empty() {
+        ws.eigenvalues(dde, 1, opts.discretisation)?;
+        out.solves = 1;
+        out.nodes = 0;
+        ws.refine(dde, opts, out);
+        return Ok(());
+    }
+    if let Some(n) = opts.nodes {
+        ws.eigenvalues(dde, n, opts.discretisation)?;
+        out.solves = 1;
+        out.nodes = n;
+        ws.refine(dde, opts, out);
+        return Ok(());
+    }
+    let mut n = opts.min_nodes;
+    let mut prev_unstable = 0;
+    ws.prev.clear();
+    loop {
+        ws.eigenvalues(dde, n, opts.discretisation)?;
+        out.solves += 1;
+        out.nodes = n;
+        ws.refine(dde, opts, out);
+        if out.solves > 1 && same_roots(&ws.prev, out, prev_unstable, opts.tol) {
+            return Ok(());
+        }
+        if n >= opts.max_nodes {
+            out.status = Status::NoConvergence {
+                what: format!(
+                    "rightmost roots still moving at N = {n} (max_nodes = {})",
+                    opts.max_nodes
+                ),
+            };
+            return Ok(());
+        }
+        ws.prev.clear();
+        ws.prev.extend_from_slice(&out.roots);
+        prev_unstable = out.n_unstable;
+        n = (n + n.div_ceil(2)).min(opts.max_nodes);
+    }
+}
