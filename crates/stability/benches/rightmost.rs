@@ -1,1 +1,80 @@
-fn main() {}
+//! One rightmost-root evaluation (accuracy 1e-10) of the LuGre linearisation at the paper's
+//! parameters (μs 0.3, μk 0.1, vs 0.1, ξ 0.05, n0 1, σ0 100, σ1 10, σ2 0, vb 0.18) with
+//! kc1 = 2 and t1 ∈ {0.75, 4}.
+//!
+//! `stability` must not depend on `model`, not even as a dev-dependency, so `L` and `R` of
+//! eq. (8) (corrected, see `crates/model/src/linearization.rs`) are written out here; the
+//! numpy peer `scripts/bench/stability_numpy.py` builds the same matrices.
+//!
+//! Run: `cargo bench -p stability --bench rightmost`.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use dde::{LinearDde, Matrix};
+use stability::{Discretisation, Options, Spectrum, Workspace, rightmost_roots_with};
+use std::hint::black_box;
+
+/// The LuGre linear DDE at the paper's parameters with gain `kc1` and delay `t1`.
+fn paper_dde(kc1: f64, t1: f64) -> LinearDde {
+    let (mu_s, mu_k, vs, xi, n0, sigma0, sigma1, sigma2, vb) =
+        (0.3, 0.1, 0.1, 0.05, 1.0, 100.0, 10.0, 0.0, 0.18);
+    let e = (-(vb / vs) * (vb / vs)).exp();
+    let g = mu_k + (mu_s - mu_k) * e;
+    let dg = -2.0 * vb / (vs * vs) * (mu_s - mu_k) * e;
+    let b0 = g + sigma2 * vb;
+    let a0 = sigma0 * vb / g;
+    let c = vb * dg / g;
+    let l = Matrix::from_rows(&[
+        &[0.0, 1.0, 0.0],
+        &[
+            -1.0 - kc1 * b0,
+            -2.0 * xi - n0 * (sigma1 * c + sigma2),
+            n0 * (sigma0 - sigma1 * a0),
+        ],
+        &[0.0, -c, -a0],
+    ]);
+    let mut r = Matrix::zeros(3);
+    r.set(1, 0, kc1 * b0);
+    LinearDde::new(l, vec![(t1, r)]).expect("finite matrices")
+}
+
+fn bench(c: &mut Criterion) {
+    let mut ws = Workspace::new();
+    let mut sp = Spectrum::default();
+    for t1 in [0.75, 4.0] {
+        let dde = paper_dde(2.0, t1);
+        let cases = [
+            ("adaptive_reduced", Options::default()),
+            (
+                "adaptive_full",
+                Options {
+                    discretisation: Discretisation::Full,
+                    ..Options::default()
+                },
+            ),
+        ];
+        for (name, opts) in cases {
+            rightmost_roots_with(&dde, &opts, &mut ws, &mut sp).expect("solves");
+            eprintln!(
+                "t1 = {t1} {name}: N = {}, solves = {}, residual = {:.1e}, spurious = {}, roots = {:?}",
+                sp.nodes,
+                sp.solves,
+                sp.residual,
+                sp.spurious,
+                sp.roots.iter().map(|r| r.value).collect::<Vec<_>>()
+            );
+            c.bench_function(&format!("rightmost/t1={t1}/{name}"), |b| {
+                b.iter(|| {
+                    rightmost_roots_with(black_box(&dde), &opts, &mut ws, &mut sp).expect("solves");
+                    black_box(sp.spectral_abscissa())
+                })
+            });
+        }
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(50).measurement_time(std::time::Duration::from_secs(3));
+    targets = bench
+}
+criterion_main!(benches);
