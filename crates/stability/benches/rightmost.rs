@@ -10,13 +10,25 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use dde::{LinearDde, Matrix};
-use stability::{Discretisation, Options, Spectrum, Workspace, rightmost_roots_with};
+use stability::{
+    Discretisation, Eigensolver, Options, Spectrum, Workspace, dense_eigenvalues, generator_matrix,
+    rightmost_roots_with,
+};
 use std::hint::black_box;
 
 /// The LuGre linear DDE at the paper's parameters with gain `kc1` and delay `t1`.
 fn paper_dde(kc1: f64, t1: f64) -> LinearDde {
-    let (mu_s, mu_k, vs, xi, n0, sigma0, sigma1, sigma2, vb) =
-        (0.3, 0.1, 0.1, 0.05, 1.0, 100.0, 10.0, 0.0, 0.18);
+    let (mu_s, mu_k, vs, xi, n0, sigma0, sigma1, sigma2, vb): (
+        f64,
+        f64,
+        f64,
+        f64,
+        f64,
+        f64,
+        f64,
+        f64,
+        f64,
+    ) = (0.3, 0.1, 0.1, 0.05, 1.0, 100.0, 10.0, 0.0, 0.18);
     let e = (-(vb / vs) * (vb / vs)).exp();
     let g = mu_k + (mu_s - mu_k) * e;
     let dg = -2.0 * vb / (vs * vs) * (mu_s - mu_k) * e;
@@ -45,6 +57,13 @@ fn bench(c: &mut Criterion) {
         let cases = [
             ("adaptive_reduced", Options::default()),
             (
+                "adaptive_reduced_faer",
+                Options {
+                    eigensolver: Eigensolver::Faer,
+                    ..Options::default()
+                },
+            ),
+            (
                 "adaptive_full",
                 Options {
                     discretisation: Discretisation::Full,
@@ -72,9 +91,25 @@ fn bench(c: &mut Criterion) {
     }
 }
 
+/// The dense eigenvalue solvers alone on the reduced generator (dimension N + 3).
+fn eig(c: &mut Criterion) {
+    let dde = paper_dde(2.0, 0.75);
+    for n in [8usize, 18, 40] {
+        let a = generator_matrix(&dde, n, Discretisation::Reduced);
+        for (name, solver) in [
+            ("faer", Eigensolver::Faer),
+            ("francis", Eigensolver::Francis),
+        ] {
+            c.bench_function(&format!("eig/dim={}/{name}", n + 3), |b| {
+                b.iter(|| dense_eigenvalues(black_box(a.as_ref()), solver).expect("converges"))
+            });
+        }
+    }
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(50).measurement_time(std::time::Duration::from_secs(3));
-    targets = bench
+    targets = bench, eig
 }
 criterion_main!(benches);

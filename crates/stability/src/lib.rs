@@ -35,13 +35,17 @@
 mod chebyshev;
 mod crossing;
 pub mod generator;
+mod hqr;
 mod spectrum;
 
 pub use crossing::{
     AxisCrossing, CrossingOptions, Direction, HopfCheck, check_hopf, rightmost_crossings,
 };
 pub use generator::{Discretisation, generator_dim, generator_matrix};
-pub use spectrum::{Options, Root, Spectrum, Workspace, rightmost_roots, rightmost_roots_with};
+pub use spectrum::{
+    Eigensolver, FRANCIS_MAX_DIM, Options, Root, Spectrum, Workspace, dense_eigenvalues,
+    rightmost_roots, rightmost_roots_with,
+};
 
 /// Why a spectral computation failed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]

@@ -47,7 +47,29 @@ pub struct Options {
     pub max_newton: usize,
     /// Reduced or full generator [`Discretisation::Reduced`].
     pub discretisation: Discretisation,
+    /// Dense eigenvalue solver [`Eigensolver::Auto`].
+    pub eigensolver: Eigensolver,
+    /// Adaptive `N` is accepted at the first resolution where every reported root lies within
+    /// `settle_tol·max(1, |s|)` of the discretisation eigenvalue it was refined from (the
+    /// discretisation has converged there), or where two consecutive resolutions agree
+    /// [1e-6].
+    pub settle_tol: f64,
 }
+
+/// Which dense eigenvalue solver computes the spectrum of the generator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Eigensolver {
+    /// The built-in Francis QR up to dimension 64, faer above [default].
+    #[default]
+    Auto,
+    /// faer's dense real eigenvalue decomposition (`Par::Seq`).
+    Faer,
+    /// The built-in balancing + Hessenberg + Francis double-shift QR (EISPACK `hqr`).
+    Francis,
+}
+
+/// Largest generator dimension [`Eigensolver::Auto`] hands to the built-in QR.
+pub const FRANCIS_MAX_DIM: usize = 64;
 
 impl Default for Options {
     fn default() -> Self {
@@ -60,6 +82,8 @@ impl Default for Options {
             roots: 3,
             max_newton: 40,
             discretisation: Discretisation::Reduced,
+            eigensolver: Eigensolver::Auto,
+            settle_tol: 1e-6,
         }
     }
 }
@@ -79,6 +103,9 @@ impl Options {
         }
         if !(self.residual_tol.is_finite() && self.residual_tol > 0.0) {
             return bad("residual_tol", self.residual_tol, "finite and > 0");
+        }
+        if !(self.settle_tol.is_finite() && self.settle_tol >= 0.0) {
+            return bad("settle_tol", self.settle_tol, "finite and >= 0");
         }
         if self.min_nodes < 2 {
             return bad("min_nodes", self.min_nodes as f64, ">= 2");
@@ -171,6 +198,9 @@ pub struct Workspace {
     stack_bytes: usize,
     cand: Vec<Complex64>,
     prev: Vec<Root>,
+    dense: Vec<f64>,
+    wr: Vec<f64>,
+    wi: Vec<f64>,
     det_m: Vec<Complex64>,
     det_dm: Vec<Complex64>,
     det_scratch: Vec<Complex64>,
@@ -196,6 +226,9 @@ impl Default for Workspace {
             stack_bytes: 0,
             cand: Vec::new(),
             prev: Vec::new(),
+            dense: Vec::new(),
+            wr: Vec::new(),
+            wi: Vec::new(),
             det_m: Vec::new(),
             det_dm: Vec::new(),
             det_scratch: Vec::new(),
@@ -209,11 +242,21 @@ impl Workspace {
         Self::default()
     }
 
-    fn ensure(&mut self, n: usize, d: usize) {
+    fn ensure(&mut self, n: usize, d: usize, faer: bool) {
+        let z = Complex64::new(0.0, 0.0);
+        for v in [&mut self.det_m, &mut self.det_dm, &mut self.det_scratch] {
+            v.resize(d * d, z);
+        }
         if self.mat.nrows() < n {
             self.mat = Mat::zeros(n, n);
             self.re = Col::zeros(n);
             self.im = Col::zeros(n);
+        }
+        if !faer {
+            self.dense.resize(n * n, 0.0);
+            self.wr.resize(n, 0.0);
+            self.wi.resize(n, 0.0);
+            return;
         }
         let req = evd::evd_scratch::<f64>(
             n,
@@ -226,10 +269,6 @@ impl Workspace {
         if self.stack.is_none() || self.stack_bytes < bytes {
             self.stack = Some(MemBuffer::new(req));
             self.stack_bytes = bytes;
-        }
-        let z = Complex64::new(0.0, 0.0);
-        for v in [&mut self.det_m, &mut self.det_dm, &mut self.det_scratch] {
-            v.resize(d * d, z);
         }
     }
 
@@ -251,15 +290,45 @@ impl Workspace {
         dde: &LinearDde,
         n: usize,
         kind: Discretisation,
+        solver: Eigensolver,
     ) -> Result<(), StabilityError> {
         let dim = generator_dim(dde, n, kind);
-        self.ensure(dim, dde.dim());
+        let use_faer = match solver {
+            Eigensolver::Auto => dim > FRANCIS_MAX_DIM,
+            Eigensolver::Faer => true,
+            Eigensolver::Francis => false,
+        };
+        self.ensure(dim, dde.dim(), use_faer);
         self.gen_scratch.build(
             dde,
             n,
             kind,
             self.mat.as_mut().submatrix_mut(0, 0, dim, dim),
         );
+        self.cand.clear();
+        if !use_faer {
+            // row-major copy of Aᵀ (same eigenvalues)
+            for j in 0..dim {
+                for i in 0..dim {
+                    self.dense[j * dim + i] = self.mat[(i, j)];
+                }
+            }
+            crate::hqr::eigenvalues(
+                dim,
+                &mut self.dense[..dim * dim],
+                &mut self.wr,
+                &mut self.wi,
+            )
+            .map_err(|()| StabilityError::Eigenvalues { dim })?;
+            for i in 0..dim {
+                let (re, im) = (self.wr[i], self.wi[i]);
+                if im >= 0.0 && re.is_finite() && im.is_finite() {
+                    self.cand.push(Complex64::new(re, im));
+                }
+            }
+            self.cand.sort_by(|a, b| b.re.total_cmp(&a.re));
+            return Ok(());
+        }
         let Some(buf) = self.stack.as_mut() else {
             return Err(StabilityError::Eigenvalues { dim });
         };
@@ -275,7 +344,6 @@ impl Workspace {
             Default::default(),
         )
         .map_err(|_| StabilityError::Eigenvalues { dim })?;
-        self.cand.clear();
         for i in 0..dim {
             let (re, im) = (self.re[i], self.im[i]);
             if im >= 0.0 && re.is_finite() && im.is_finite() {
@@ -428,14 +496,14 @@ pub fn rightmost_roots_with(
     out.solves = 0;
     out.status = Status::Ok;
     if dde.terms().is_empty() {
-        ws.eigenvalues(dde, 1, opts.discretisation)?;
+        ws.eigenvalues(dde, 1, opts.discretisation, opts.eigensolver)?;
         out.solves = 1;
         out.nodes = 0;
         ws.refine(dde, opts, out);
         return Ok(());
     }
     if let Some(n) = opts.nodes {
-        ws.eigenvalues(dde, n, opts.discretisation)?;
+        ws.eigenvalues(dde, n, opts.discretisation, opts.eigensolver)?;
         out.solves = 1;
         out.nodes = n;
         ws.refine(dde, opts, out);
@@ -445,11 +513,16 @@ pub fn rightmost_roots_with(
     let mut prev_unstable = 0;
     ws.prev.clear();
     loop {
-        ws.eigenvalues(dde, n, opts.discretisation)?;
+        ws.eigenvalues(dde, n, opts.discretisation, opts.eigensolver)?;
         out.solves += 1;
         out.nodes = n;
         ws.refine(dde, opts, out);
-        if out.solves > 1 && same_roots(&ws.prev, out, prev_unstable, opts.tol) {
+        let settled = !out.roots.is_empty()
+            && out
+                .roots
+                .iter()
+                .all(|r| r.moved <= opts.settle_tol * r.value.norm().max(1.0));
+        if settled || (out.solves > 1 && same_roots(&ws.prev, out, prev_unstable, opts.tol)) {
             return Ok(());
         }
         if n >= opts.max_nodes {
@@ -466,4 +539,40 @@ pub fn rightmost_roots_with(
         prev_unstable = out.n_unstable;
         n = (n + n.div_ceil(2)).min(opts.max_nodes);
     }
+}
+
+/// All eigenvalues of a dense real matrix with the chosen solver (`Auto` as in [`Options`]).
+/// A convenience for tests and comparisons; the solvers use their [`Workspace`].
+pub fn dense_eigenvalues(
+    a: faer::MatRef<'_, f64>,
+    solver: Eigensolver,
+) -> Result<Vec<Complex64>, StabilityError> {
+    let n = a.nrows();
+    if a.ncols() != n {
+        return Err(StabilityError::InvalidOption {
+            name: "matrix",
+            value: a.ncols() as f64,
+            allowed: "square",
+        });
+    }
+    let use_faer = match solver {
+        Eigensolver::Auto => n > FRANCIS_MAX_DIM,
+        Eigensolver::Faer => true,
+        Eigensolver::Francis => false,
+    };
+    if use_faer {
+        let e = a
+            .eigenvalues()
+            .map_err(|_| StabilityError::Eigenvalues { dim: n })?;
+        return Ok(e.into_iter().map(|c| Complex64::new(c.re, c.im)).collect());
+    }
+    let mut dense: Vec<f64> = (0..n * n).map(|k| a[(k / n, k % n)]).collect();
+    let (mut wr, mut wi) = (vec![0.0; n], vec![0.0; n]);
+    crate::hqr::eigenvalues(n, &mut dense, &mut wr, &mut wi)
+        .map_err(|()| StabilityError::Eigenvalues { dim: n })?;
+    Ok(wr
+        .into_iter()
+        .zip(wi)
+        .map(|(r, i)| Complex64::new(r, i))
+        .collect())
 }

@@ -14,7 +14,8 @@ fn det_shifted(a: &Mat<f64>, lambda: Complex64) -> Complex64 {
     let mut m = vec![Complex64::new(0.0, 0.0); n * n];
     for i in 0..n {
         for j in 0..n {
-            m[i * n + j] = Complex64::new(a[(i, j)], 0.0) - if i == j { lambda } else { 0.0.into() };
+            m[i * n + j] =
+                Complex64::new(a[(i, j)], 0.0) - if i == j { lambda } else { 0.0.into() };
         }
     }
     complex_det(n, &mut m)
@@ -127,9 +128,18 @@ fn spurious_root_trap_reports_nothing_right_of_minus_one() {
     let tol = 1e-6;
     for opts in [
         Options::default(),
-        Options { nodes: Some(10), ..Options::default() },
-        Options { nodes: Some(40), ..Options::default() },
-        Options { discretisation: Discretisation::Full, ..Options::default() },
+        Options {
+            nodes: Some(10),
+            ..Options::default()
+        },
+        Options {
+            nodes: Some(40),
+            ..Options::default()
+        },
+        Options {
+            discretisation: Discretisation::Full,
+            ..Options::default()
+        },
     ] {
         let sp = rightmost_roots(&dde, &opts).unwrap();
         assert!(sp.spurious > 0, "{sp:?}");
