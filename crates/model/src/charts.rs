@@ -1,10 +1,37 @@
-//! Stability charts of the LuGre oscillator — CONTRACT SKELETON (filled by the stability issue).
+//! Stability charts of the LuGre oscillator: the rightmost characteristic roots of the sliding
+//! equilibrium (linearisation eq. 8, characteristic function eq. 12), the Hopf curves in the
+//! `(t1, kc1)` plane (Fig. 2, from the corrected eq. 15 in [`crate::hopf`]) and the critical
+//! belt velocities (Fig. 3).
 //!
-//! The types and signatures below are the interface the sweep runner codes against; the
-//! stability issue implements the bodies with the spectral method of `crates/stability`.
+//! The spectral work is done by `crates/stability` (Chebyshev discretisation of the generator,
+//! Breda–Maset–Vermiglio 2005, Newton-refined); this module only knows how to turn LuGre
+//! parameters into a [`dde::LinearDde`] ([`Linearization::linear_dde`]) and how to sample the
+//! closed-form boundary.
+//!
+//! **Which ω to sample for the Hopf curves.** With `x = ω²`, `P = a0 − α2 x`,
+//! `Q = ω(x − α1)`, `B = α1 − a0 α2`, the gain is `K = b0 kc1 = (P² + Q²)/(2(x² − Bx − a0²))`.
+//! Its denominator has exactly one positive root `x_p = (B + √(B² + 4a0²))/2` (the product of
+//! the roots is `−a0² < 0`): that is the pole of the gain formula, where the curves run off to
+//! `kc1 → ±∞`; below it `K < 0`, above it `K > 0`. For `x > x_p`,
+//! `K ≥ Q²/(2(x² + |B| x)) = (x − α1)²/(2(x + |B|)) =: f(x)`, and `f` increases for
+//! `x > max(α1, 0)`, so `|kc1| ≤ kc1_max` forces `x ≤ x*`, the larger root of
+//! `(x − α1)² = 2 K_max (x + |B|)`, `K_max = b0 kc1_max`. Hence every curve point with
+//! `|kc1| ≤ kc1_max` has `ω ≤ ω_hi = √max(x_p, α1, x*)`. Branch `n` has `t1 ≥ 2πn/ω`, so it
+//! needs `ω ≥ 2πn / t1_max`, which bounds the number of branches. The interval
+//! `(0, ω_hi]` is scanned on a fine grid (`50 × samples` points) for the pieces of each branch
+//! with `0 < t1 ≤ t1_max` and `|kc1| ≤ kc1_max` (a piece ends at a pole, at `t1 = t1_max`, at
+//! `|kc1| = kc1_max`, or where the phase `θ0` wraps through 0, i.e. where `kc1` passes 0);
+//! the ends of each piece are refined by bisection and `samples` points are spread over it.
+//! Pieces narrower than the scan spacing can be missed.
 
+use crate::hopf::hopf_point;
+use crate::linearization::Linearization;
 use crate::{ParamError, Params};
 use num_complex::Complex64;
+use stability::{
+    CrossingOptions, Direction, Options, Spectrum, StabilityError, Workspace, check_hopf,
+    rightmost_crossings, rightmost_roots_with,
+};
 
 /// Why a chart computation failed (becomes a row status + message in a sweep).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -39,6 +66,8 @@ pub struct SpectralOptions {
     pub tol: f64,
     /// Largest N tried when choosing N adaptively, default 200.
     pub max_nodes: usize,
+    /// Number of rightmost roots reported (all unstable ones are reported too), default 2.
+    pub roots: usize,
 }
 
 impl Default for SpectralOptions {
@@ -47,7 +76,71 @@ impl Default for SpectralOptions {
             nodes: None,
             tol: 1e-10,
             max_nodes: 200,
+            roots: 2,
         }
+    }
+}
+
+impl SpectralOptions {
+    /// The options of `crates/stability` (its other options at their defaults).
+    pub fn to_stability(&self) -> Options {
+        let d = Options::default();
+        Options {
+            nodes: self.nodes,
+            tol: self.tol,
+            max_nodes: self.max_nodes,
+            min_nodes: d.min_nodes.min(self.max_nodes.max(2)),
+            roots: self.roots,
+            ..d
+        }
+    }
+}
+
+impl From<StabilityError> for ChartError {
+    fn from(e: StabilityError) -> Self {
+        match e {
+            StabilityError::InvalidOption {
+                name,
+                value,
+                allowed,
+            } => ChartError::InvalidOption {
+                name,
+                value,
+                allowed,
+            },
+            other => ChartError::NoConvergence(other.to_string()),
+        }
+    }
+}
+
+/// Reusable scratch for [`point_stability_with`] (one per worker thread).
+#[derive(Debug, Default)]
+pub struct ChartWorkspace {
+    ws: Workspace,
+    sp: Spectrum,
+}
+
+impl ChartWorkspace {
+    /// An empty workspace.
+    pub fn new() -> Self {
+        Self::default()
+    }
+}
+
+fn check_range(
+    name: &'static str,
+    value: f64,
+    ok: bool,
+    allowed: &'static str,
+) -> Result<(), ChartError> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(ChartError::InvalidOption {
+            name,
+            value,
+            allowed,
+        })
     }
 }
 
@@ -68,9 +161,28 @@ pub struct PointStability {
 
 /// Rightmost roots at `p`.
 pub fn point_stability(p: &Params, opts: &SpectralOptions) -> Result<PointStability, ChartError> {
-    p.validate()?;
-    let _ = opts;
-    Err(ChartError::NotImplemented("point_stability"))
+    point_stability_with(p, opts, &mut ChartWorkspace::new())
+}
+
+/// [`point_stability`] with reusable scratch (only the returned root list allocates).
+pub fn point_stability_with(
+    p: &Params,
+    opts: &SpectralOptions,
+    ws: &mut ChartWorkspace,
+) -> Result<PointStability, ChartError> {
+    let dde = Linearization::new(p)?.linear_dde();
+    rightmost_roots_with(&dde, &opts.to_stability(), &mut ws.ws, &mut ws.sp)?;
+    let sp = &ws.sp;
+    if !sp.status.is_ok() {
+        return Err(ChartError::NoConvergence(sp.status.to_string()));
+    }
+    Ok(PointStability {
+        roots: sp.roots.iter().map(|r| r.value).collect(),
+        n_unstable: sp.n_unstable,
+        nodes: sp.nodes,
+        residual: sp.residual,
+        spurious: sp.spurious,
+    })
 }
 
 /// Options for sampling the Hopf curves in the (t1, kc1) plane.
@@ -111,13 +223,139 @@ pub struct HopfCurvePoint {
     /// True when every other root lies in the open left half-plane (the point is on the
     /// true stability boundary).
     pub on_boundary: bool,
+    /// Largest real part of the other reported roots (the margin of `on_boundary`).
+    pub others_abscissa: f64,
 }
 
-/// The Hopf curves at fixed (vb, n0, …) of `p`, every branch up to `opts.t1_max`.
+/// The Hopf curves at fixed (vb, n0, …) of `p`, every branch up to `opts.t1_max`; sorted by
+/// branch, then by ω. `p.kc1` and `p.t1` are ignored.
 pub fn hopf_curves(p: &Params, opts: &HopfCurveOptions) -> Result<Vec<HopfCurvePoint>, ChartError> {
     p.validate()?;
-    let _ = opts;
-    Err(ChartError::NotImplemented("hopf_curves"))
+    check_range("t1_max", opts.t1_max, opts.t1_max > 0.0, "finite and > 0")?;
+    check_range(
+        "kc1_max",
+        opts.kc1_max,
+        opts.kc1_max > 0.0,
+        "finite and > 0",
+    )?;
+    check_range("samples", opts.samples as f64, opts.samples >= 2, ">= 2")?;
+    let spectral = Options {
+        roots: opts.spectral.roots.max(2),
+        ..opts.spectral.to_stability()
+    };
+    spectral.validate()?;
+    let lin = Linearization::new(p)?;
+    let c = lin.coefficients();
+    let omega_hi = omega_upper_bound(c.a0, c.alpha1, c.alpha2, c.b0 * opts.kc1_max);
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let max_branch = (omega_hi * opts.t1_max / two_pi).floor() as u32;
+    let scan = 50 * opts.samples;
+    let omega_lo = 1e-6 * omega_hi;
+    let grid: Vec<f64> = (0..=scan)
+        .map(|i| omega_lo + (omega_hi - omega_lo) * i as f64 / scan as f64)
+        .collect();
+    let keep = |omega: f64, n: u32| -> Option<(f64, f64, f64)> {
+        let h = hopf_point(&c, omega)?;
+        let t1 = h.delay(n);
+        (t1 > 0.0 && t1 <= opts.t1_max && h.kc1.abs() <= opts.kc1_max)
+            .then_some((h.kc1, t1, h.theta0))
+    };
+    let mut out = Vec::new();
+    let mut ws = Workspace::new();
+    let mut sp = Spectrum::default();
+    for n in 0..=max_branch {
+        // pieces: maximal runs of kept scan points without a phase wrap
+        let mut pieces: Vec<(f64, f64)> = Vec::new();
+        let mut run: Option<(usize, usize)> = None;
+        let mut last_theta = f64::NAN;
+        for (i, &w) in grid.iter().enumerate() {
+            match keep(w, n) {
+                Some((_, _, theta)) => {
+                    let wrap = (theta - last_theta).abs() > std::f64::consts::PI;
+                    run = match run {
+                        Some((a, b)) if b + 1 == i && !wrap => Some((a, i)),
+                        Some(r) => {
+                            pieces.push(refine_piece(&grid, r, &keep, n));
+                            Some((i, i))
+                        }
+                        None => Some((i, i)),
+                    };
+                    last_theta = theta;
+                }
+                None => {
+                    if let Some(r) = run.take() {
+                        pieces.push(refine_piece(&grid, r, &keep, n));
+                    }
+                    last_theta = f64::NAN;
+                }
+            }
+        }
+        if let Some(r) = run.take() {
+            pieces.push(refine_piece(&grid, r, &keep, n));
+        }
+        for (wa, wb) in pieces {
+            for k in 0..opts.samples {
+                let w = wa + (wb - wa) * k as f64 / (opts.samples - 1) as f64;
+                let Some((kc1, t1, _)) = keep(w, n) else {
+                    continue;
+                };
+                let q = Params { kc1, t1, ..*p };
+                let dde = Linearization::new(&q)?.linear_dde();
+                let check = check_hopf(&dde, w, &spectral, &mut ws, &mut sp)?;
+                out.push(HopfCurvePoint {
+                    branch: n,
+                    omega: w,
+                    kc1,
+                    t1,
+                    on_boundary: check.on_boundary && sp.status.is_ok(),
+                    others_abscissa: check.others_abscissa,
+                });
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// `ω_hi` of the module docs: no Hopf point with `|b0 kc1| ≤ k_max` has `ω > ω_hi`.
+fn omega_upper_bound(a0: f64, alpha1: f64, alpha2: f64, k_max: f64) -> f64 {
+    let b = alpha1 - a0 * alpha2;
+    let x_pole = 0.5 * (b + (b * b + 4.0 * a0 * a0).sqrt());
+    let s = alpha1 + k_max;
+    let x_star = s
+        + (s * s - alpha1 * alpha1 + 2.0 * k_max * b.abs())
+            .max(0.0)
+            .sqrt();
+    (x_pole.max(alpha1).max(x_star).max(0.0)).sqrt() * 1.01 + 1e-12
+}
+
+/// Extend a run of kept scan points `[a, b]` to the exact ends of its piece by bisection
+/// against the neighbouring rejected scan points.
+fn refine_piece<K>(grid: &[f64], (a, b): (usize, usize), keep: &K, n: u32) -> (f64, f64)
+where
+    K: Fn(f64, u32) -> Option<(f64, f64, f64)>,
+{
+    let bisect = |mut inside: f64, mut outside: f64| {
+        let theta_in = keep(inside, n).map_or(f64::NAN, |k| k.2);
+        for _ in 0..60 {
+            let mid = 0.5 * (inside + outside);
+            match keep(mid, n) {
+                Some((_, _, th)) if (th - theta_in).abs() <= std::f64::consts::PI => inside = mid,
+                _ => outside = mid,
+            }
+        }
+        inside
+    };
+    let lo = if a > 0 {
+        bisect(grid[a], grid[a - 1])
+    } else {
+        grid[a]
+    };
+    let hi = if b + 1 < grid.len() {
+        bisect(grid[b], grid[b + 1])
+    } else {
+        grid[b]
+    };
+    (lo, hi)
 }
 
 /// Options of the critical-belt-velocity search.
@@ -179,11 +417,334 @@ pub struct CriticalVelocity {
 
 /// Every vb in `[vb_min, vb_max]` at which the rightmost real part crosses zero, for the
 /// other parameters of `p` (its vb is ignored), sorted by vb.
+///
+/// The bracket grid is geometric in vb (`points` points), so small critical velocities such
+/// as the lower `(vbo)_l ≈ 0.004` at kc1 = 0 are resolved as well as the upper one. Each
+/// bracket is refined by Newton on `Δ(iω; vb) = 0` in `(ω, vb)` to `opts.tol`
+/// ([`stability::rightmost_crossings`]).
 pub fn critical_velocities(
     p: &Params,
     opts: &CriticalVelocityOptions,
 ) -> Result<Vec<CriticalVelocity>, ChartError> {
-    let _ = opts;
-    let _ = p;
-    Err(ChartError::NotImplemented("critical_velocities"))
+    check_range("vb_min", opts.vb_min, opts.vb_min > 0.0, "finite and > 0")?;
+    check_range(
+        "vb_max",
+        opts.vb_max,
+        opts.vb_max > opts.vb_min,
+        "finite and > vb_min",
+    )?;
+    check_range("points", opts.points as f64, opts.points >= 2, ">= 2")?;
+    check_range("tol", opts.tol, opts.tol > 0.0, "finite and > 0")?;
+    Params {
+        vb: opts.vb_min,
+        ..*p
+    }
+    .validate()?;
+    let ratio = (opts.vb_max / opts.vb_min).ln();
+    let mut grid: Vec<f64> = (0..opts.points)
+        .map(|i| opts.vb_min * (ratio * i as f64 / (opts.points - 1) as f64).exp())
+        .collect();
+    if let Some(last) = grid.last_mut() {
+        *last = opts.vb_max;
+    }
+    let family = |vb: f64| {
+        Linearization::new(&Params { vb, ..*p })
+            .ok()
+            .map(|l| l.linear_dde())
+    };
+    let copts = CrossingOptions {
+        tol: opts.tol,
+        spectral: Options {
+            roots: opts.spectral.roots.max(2),
+            ..opts.spectral.to_stability()
+        },
+        ..CrossingOptions::default()
+    };
+    let found = rightmost_crossings(&family, &grid, &copts)?;
+    Ok(found
+        .into_iter()
+        .map(|c| CriticalVelocity {
+            vb_crit: c.p,
+            omega: c.omega,
+            crossing: match c.direction {
+                Direction::Destabilising => Crossing::Destabilising,
+                Direction::Stabilising => Crossing::Stabilising,
+            },
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use stability::{Discretisation, Eigensolver, dense_eigenvalues, generator_matrix};
+
+    fn params_strategy() -> impl Strategy<Value = Params> {
+        (
+            (
+                -5.0..12.0f64,
+                0.0..4.0f64,
+                0.005..1.0f64,
+                0.2..3.0f64,
+                0.0..0.3f64,
+            ),
+            (
+                1.0..1e4f64,
+                0.0..20.0f64,
+                0.0..0.2f64,
+                0.05..0.6f64,
+                0.02..0.3f64,
+                0.02..0.5f64,
+            ),
+        )
+            .prop_map(
+                |((kc1, t1, vb, n0, xi), (sigma0, sigma1, sigma2, mu_s, mu_k, vs))| Params {
+                    kc1,
+                    t1,
+                    vb,
+                    n0,
+                    xi,
+                    sigma0,
+                    sigma1,
+                    sigma2,
+                    mu_s,
+                    mu_k,
+                    vs,
+                },
+            )
+    }
+
+    /// Independent route: eigenvalues of the *full* d(N+1) generator at a larger N from faer,
+    /// each refined by Newton on the closed-form eq. (12) (not on the determinant of `dde`).
+    fn independent_roots(p: &Params, nodes: usize) -> Vec<Complex64> {
+        let lin = Linearization::new(p).unwrap();
+        let a = generator_matrix(&lin.linear_dde(), nodes, Discretisation::Full);
+        let eigs = dense_eigenvalues(a.as_ref(), Eigensolver::Faer).unwrap();
+        let mut roots: Vec<Complex64> = Vec::new();
+        for e in eigs.into_iter().filter(|e| e.im >= 0.0) {
+            let mut s = e;
+            let mut ok = false;
+            for _ in 0..60 {
+                let step = lin.characteristic(s) / lin.characteristic_derivative(s);
+                s -= step;
+                if !(s.re.is_finite() && s.im.is_finite()) {
+                    break;
+                }
+                if step.norm() <= 1e-14 * s.norm().max(1.0) {
+                    ok = true;
+                    break;
+                }
+            }
+            let rel = lin.characteristic(s).norm() / lin.characteristic_scale(s);
+            if ok && rel <= 1e-10 && (s - e).norm() <= 1e-3 * e.norm().max(1.0) {
+                let s = if s.im < 0.0 { s.conj() } else { s };
+                if !roots
+                    .iter()
+                    .any(|r| (r - s).norm() <= 1e-8 * s.norm().max(1.0))
+                {
+                    roots.push(s);
+                }
+            }
+        }
+        roots.sort_by(|a, b| b.re.total_cmp(&a.re));
+        roots
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// Rightmost roots agree with the independent route to 1e-10 for t1 ≤ 4.
+        #[test]
+        fn rightmost_roots_agree_with_an_independent_route(p in params_strategy()) {
+            let ps = point_stability(&p, &SpectralOptions::default()).unwrap();
+            let ind = independent_roots(&p, 2 * ps.nodes.max(8) + 16);
+            prop_assert!(!ind.is_empty());
+            let s = ps.roots[0];
+            // the independent rightmost root, and ours among the independent ones
+            prop_assert!((s.re - ind[0].re).abs() <= 1e-10, "ours {s}, independent {}", ind[0]);
+            for r in &ps.roots {
+                let d = ind.iter().map(|q| (q - r).norm()).fold(f64::INFINITY, f64::min);
+                prop_assert!(d <= 1e-10 * r.norm().max(1.0), "root {r} off by {d}; {ind:?}");
+            }
+            let unstable: usize = ind.iter().filter(|q| q.re > 0.0)
+                .map(|q| if q.im == 0.0 { 1 } else { 2 }).sum();
+            prop_assert_eq!(ps.n_unstable, unstable);
+        }
+    }
+
+    #[test]
+    fn lower_and_upper_critical_velocities_without_control() {
+        // kc1 = 0: the Hopf condition is Routh–Hurwitz α1 α2 = a0 with ω² = α1
+        let p = Params::paper();
+        let cv = critical_velocities(&p, &CriticalVelocityOptions::default()).unwrap();
+        assert_eq!(cv.len(), 2, "{cv:?}");
+        let (lo, hi) = (cv[0], cv[1]);
+        assert!(lo.vb_crit > 0.001 && lo.vb_crit < 0.01, "{lo:?}");
+        assert!(hi.vb_crit > lo.vb_crit, "{hi:?}");
+        assert_eq!(lo.crossing, Crossing::Destabilising);
+        assert_eq!(hi.crossing, Crossing::Stabilising);
+        for c in cv {
+            let q = Params { vb: c.vb_crit, ..p };
+            let k = Linearization::new(&q).unwrap().coefficients();
+            let rh = k.alpha1 * k.alpha2 - k.a0;
+            // |d(α1α2 − a0)/dvb| · 1e-10 bounds the residual of a vb accurate to 1e-10
+            let h = 1e-6 * c.vb_crit;
+            let kp = Linearization::new(&Params {
+                vb: c.vb_crit + h,
+                ..p
+            })
+            .unwrap()
+            .coefficients();
+            let slope = ((kp.alpha1 * kp.alpha2 - kp.a0) - rh).abs() / h;
+            assert!(
+                rh.abs() <= 2e-10 * slope + 1e-12 * k.a0,
+                "{c:?}: α1α2 − a0 = {rh}, slope {slope}"
+            );
+            assert!(
+                (c.omega * c.omega - k.alpha1).abs() <= 1e-8 * k.alpha1.abs(),
+                "{c:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn critical_velocities_lie_on_closed_form_hopf_curves() {
+        let p = Params {
+            kc1: 2.0,
+            ..Params::paper()
+        };
+        let cv = critical_velocities(&p, &CriticalVelocityOptions::default()).unwrap();
+        assert!(!cv.is_empty());
+        for c in cv {
+            let q = Params { vb: c.vb_crit, ..p };
+            let k = Linearization::new(&q).unwrap().coefficients();
+            let h = hopf_point(&k, c.omega).expect("a Hopf point");
+            assert!(
+                (h.kc1 - p.kc1).abs() <= 1e-7,
+                "{c:?}: closed-form kc1 {}",
+                h.kc1
+            );
+            let t = h
+                .delays_up_to(10.0)
+                .map(|(_, t)| (t - p.t1).abs())
+                .fold(f64::INFINITY, f64::min);
+            assert!(t <= 1e-7, "{c:?}: no branch at t1 (off by {t})");
+        }
+    }
+
+    #[test]
+    fn hopf_curve_points_are_spectral_roots_and_match_the_velocity_solver() {
+        let p = Params::paper();
+        let opts = HopfCurveOptions {
+            samples: 40,
+            t1_max: 10.0,
+            kc1_max: 40.0,
+            ..HopfCurveOptions::default()
+        };
+        let pts = hopf_curves(&p, &opts).unwrap();
+        assert!(pts.iter().any(|q| q.on_boundary), "no boundary point");
+        assert!(
+            pts.iter().any(|q| !q.on_boundary),
+            "every point on the boundary?"
+        );
+        let mut ws = ChartWorkspace::new();
+        for q in &pts {
+            assert!(q.t1 > 0.0 && q.t1 <= opts.t1_max && q.kc1.abs() <= opts.kc1_max);
+            let ps = point_stability_with(
+                &Params {
+                    kc1: q.kc1,
+                    t1: q.t1,
+                    ..p
+                },
+                &SpectralOptions::default(),
+                &mut ws,
+            )
+            .unwrap();
+            if q.on_boundary {
+                // the rightmost root is iω, and nothing is unstable beyond rounding
+                let s = ps.roots[0];
+                assert!(
+                    (s - Complex64::new(0.0, q.omega)).norm() <= 1e-8,
+                    "{q:?}: {s}"
+                );
+            }
+        }
+        // the velocity solver, started from a boundary point's (kc1, t1), finds vb = 0.18 there
+        let q = pts
+            .iter()
+            .find(|q| q.on_boundary && q.kc1.abs() > 0.5)
+            .expect("a boundary point");
+        let cv = critical_velocities(
+            &Params {
+                kc1: q.kc1,
+                t1: q.t1,
+                ..p
+            },
+            &CriticalVelocityOptions {
+                vb_min: 0.05,
+                vb_max: 0.5,
+                ..CriticalVelocityOptions::default()
+            },
+        )
+        .unwrap();
+        let hit = cv
+            .iter()
+            .find(|c| (c.vb_crit - p.vb).abs() < 1e-3)
+            .expect("vb = 0.18 found");
+        assert!((hit.vb_crit - p.vb).abs() <= 1e-8, "{hit:?}");
+        assert!((hit.omega - q.omega).abs() <= 1e-8, "{hit:?} vs {q:?}");
+    }
+
+    #[test]
+    fn zero_delay_is_the_uncontrolled_system() {
+        let p = Params {
+            kc1: 5.0,
+            t1: 0.0,
+            ..Params::paper()
+        };
+        let ps = point_stability(&p, &SpectralOptions::default()).unwrap();
+        assert_eq!(ps.nodes, 0);
+        let lin = Linearization::new(&p).unwrap();
+        for s in ps.roots {
+            assert!(lin.characteristic(s).norm() <= 1e-12 * lin.characteristic_scale(s));
+        }
+    }
+
+    #[test]
+    fn options_are_validated() {
+        let p = Params::paper();
+        let e = hopf_curves(
+            &p,
+            &HopfCurveOptions {
+                t1_max: -1.0,
+                ..Default::default()
+            },
+        )
+        .unwrap_err();
+        assert!(matches!(
+            e,
+            ChartError::InvalidOption { name: "t1_max", .. }
+        ));
+        let e = critical_velocities(
+            &p,
+            &CriticalVelocityOptions {
+                vb_min: 0.0,
+                ..Default::default()
+            },
+        )
+        .unwrap_err();
+        assert!(matches!(
+            e,
+            ChartError::InvalidOption { name: "vb_min", .. }
+        ));
+        let e = point_stability(
+            &p,
+            &SpectralOptions {
+                tol: 0.0,
+                ..Default::default()
+            },
+        )
+        .unwrap_err();
+        assert!(matches!(e, ChartError::InvalidOption { name: "tol", .. }));
+    }
 }

@@ -299,7 +299,11 @@ where
             allowed: "finite and > 0",
         });
     }
-    if grid.windows(2).any(|w| !(w[1] > w[0])) || grid.iter().any(|p| !p.is_finite()) {
+    if grid
+        .windows(2)
+        .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+        || grid.iter().any(|p| !p.is_finite())
+    {
         return Err(StabilityError::InvalidOption {
             name: "grid",
             value: f64::NAN,

@@ -11,12 +11,16 @@
 //!    dropped as *spurious* if Newton fails, the residual stays large, or it lands on a root
 //!    already found. Refinement stops once `roots` roots are kept and the remaining candidates
 //!    lie left of both the imaginary axis and every kept root.
-//! 3. Adaptive `N` (`Options::nodes = None`): `N = min_nodes, ⌈1.5 N⌉, …` until two
-//!    consecutive resolutions give the same refined rightmost roots (to `tol·max(1, |s|)`) and
-//!    the same unstable count; the result reports the last `N`. Because every reported root is
-//!    Newton-refined, its accuracy is that of Newton (≈ machine precision times its condition),
-//!    not that of the discretisation; `N` only has to be large enough for no rightmost root to
-//!    be missing.
+//! 3. Adaptive `N` (`Options::nodes = None`): `N = min_nodes, ⌈1.5 N⌉, …` until every
+//!    reported root lies in the resolved disc `|s| τ_max ≤ resolution·N` and either every
+//!    reported root has *settled* (the discretisation eigenvalue it came from is within
+//!    `settle_tol·max(1, |s|)` of its Newton limit: the discretisation has converged there) or
+//!    two consecutive resolutions give the same refined roots (to `tol·max(1, |s|)`) and the
+//!    same unstable count. The result reports the last `N`. Because every reported root is
+//!    Newton-refined, its accuracy is that of Newton (≈ machine precision times its
+//!    condition), not that of the discretisation; `N` only has to be large enough for no
+//!    rightmost root to be missing. At `max_nodes` the resolved prefix of the roots is kept,
+//!    and the status is `NoConvergence` only if not even the rightmost root is resolved.
 //!
 //! Known limits: a multiple root is reported once (its extra copies count as spurious), and
 //! `n_unstable` counts it once per conjugate pair member.
@@ -41,7 +45,7 @@ pub struct Options {
     pub min_nodes: usize,
     /// Largest `N` of the adaptive sequence [200].
     pub max_nodes: usize,
-    /// Number of rightmost roots reported (every root with `Re > 0` is reported as well) [3].
+    /// Number of rightmost roots reported (every root with `Re > 0` is reported as well) [2].
     pub roots: usize,
     /// Newton iterations per candidate [40].
     pub max_newton: usize,
@@ -54,6 +58,10 @@ pub struct Options {
     /// discretisation has converged there), or where two consecutive resolutions agree
     /// [1e-6].
     pub settle_tol: f64,
+    /// Adaptive `N` also requires every reported root to lie in the disc the discretisation
+    /// resolves, `|s| τ_max ≤ resolution · N` (Chebyshev interpolation of `e^{sθ}` on an
+    /// interval of length `τ_max` needs about `e|s|τ_max/4` nodes) [1.0].
+    pub resolution: f64,
 }
 
 /// Which dense eigenvalue solver computes the spectrum of the generator.
@@ -79,11 +87,12 @@ impl Default for Options {
             residual_tol: 1e-8,
             min_nodes: 8,
             max_nodes: 200,
-            roots: 3,
+            roots: 2,
             max_newton: 40,
             discretisation: Discretisation::Reduced,
             eigensolver: Eigensolver::Auto,
             settle_tol: 1e-6,
+            resolution: 1.0,
         }
     }
 }
@@ -106,6 +115,9 @@ impl Options {
         }
         if !(self.settle_tol.is_finite() && self.settle_tol >= 0.0) {
             return bad("settle_tol", self.settle_tol, "finite and >= 0");
+        }
+        if !(self.resolution.is_finite() && self.resolution > 0.0) {
+            return bad("resolution", self.resolution, "finite and > 0");
         }
         if self.min_nodes < 2 {
             return bad("min_nodes", self.min_nodes as f64, ">= 2");
@@ -371,7 +383,7 @@ impl Workspace {
                 last = 0.0;
                 break;
             }
-            if !(df.norm() > 0.0) {
+            if df.norm().is_nan() || df.norm() == 0.0 {
                 return None;
             }
             let mut step = f / df;
@@ -392,7 +404,7 @@ impl Workspace {
                 break;
             }
         }
-        if !(last <= tol * s.norm().max(1.0)) {
+        if last.is_nan() || last > tol * s.norm().max(1.0) {
             return None;
         }
         if s.im < 0.0 {
@@ -517,21 +529,32 @@ pub fn rightmost_roots_with(
         out.solves += 1;
         out.nodes = n;
         ws.refine(dde, opts, out);
+        let tau = dde.tau_max();
+        let resolved = |r: &Root| r.value.norm() * tau <= opts.resolution * n as f64;
         let settled = !out.roots.is_empty()
             && out
                 .roots
                 .iter()
-                .all(|r| r.moved <= opts.settle_tol * r.value.norm().max(1.0));
-        if settled || (out.solves > 1 && same_roots(&ws.prev, out, prev_unstable, opts.tol)) {
+                .all(|r| resolved(r) && r.moved <= opts.settle_tol * r.value.norm().max(1.0));
+        let agree = out.solves > 1
+            && out.roots.iter().all(resolved)
+            && same_roots(&ws.prev, out, prev_unstable, opts.tol);
+        if settled || agree {
             return Ok(());
         }
         if n >= opts.max_nodes {
-            out.status = Status::NoConvergence {
-                what: format!(
-                    "rightmost roots still moving at N = {n} (max_nodes = {})",
-                    opts.max_nodes
-                ),
-            };
+            // keep the resolved prefix; fail only if not even the rightmost root is resolved
+            let k = out.roots.iter().take_while(|r| resolved(r)).count();
+            if k == 0 {
+                out.status = Status::NoConvergence {
+                    what: format!(
+                        "rightmost root unresolved at N = {n} (max_nodes = {})",
+                        opts.max_nodes
+                    ),
+                };
+            } else {
+                out.roots.truncate(k);
+            }
             return Ok(());
         }
         ws.prev.clear();
