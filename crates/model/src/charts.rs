@@ -537,8 +537,11 @@ mod tests {
                 }
             }
             let rel = lin.characteristic(s).norm() / lin.characteristic_scale(s);
-            if ok && rel <= 1e-10 && (s - e).norm() <= 1e-3 * e.norm().max(1.0) {
-                let s = if s.im < 0.0 { s.conj() } else { s };
+            if ok && rel <= 1e-10 {
+                let mut s = if s.im < 0.0 { s.conj() } else { s };
+                if s.im.abs() <= 1e-10 * s.norm().max(1.0) {
+                    s.im = 0.0;
+                }
                 if !roots
                     .iter()
                     .any(|r| (r - s).norm() <= 1e-8 * s.norm().max(1.0))

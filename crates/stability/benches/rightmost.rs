@@ -57,6 +57,13 @@ fn bench(c: &mut Criterion) {
         let cases = [
             ("adaptive_reduced", Options::default()),
             (
+                "adaptive_reduced_1root",
+                Options {
+                    roots: 1,
+                    ..Options::default()
+                },
+            ),
+            (
                 "adaptive_reduced_faer",
                 Options {
                     eigensolver: Eigensolver::Faer,

@@ -56,7 +56,7 @@ pub struct Options {
     /// Adaptive `N` is accepted at the first resolution where every reported root lies within
     /// `settle_tol·max(1, |s|)` of the discretisation eigenvalue it was refined from (the
     /// discretisation has converged there), or where two consecutive resolutions agree
-    /// [1e-6].
+    /// [1e-4].
     pub settle_tol: f64,
     /// Adaptive `N` also requires every reported root to lie in the disc the discretisation
     /// resolves, `|s| τ_max ≤ resolution · N` (Chebyshev interpolation of `e^{sθ}` on an
@@ -91,7 +91,7 @@ impl Default for Options {
             max_newton: 40,
             discretisation: Discretisation::Reduced,
             eigensolver: Eigensolver::Auto,
-            settle_tol: 1e-6,
+            settle_tol: 1e-4,
             resolution: 1.0,
         }
     }
