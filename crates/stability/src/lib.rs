@@ -15,7 +15,13 @@
 //!   families: where the rightmost real part crosses zero, and whether a candidate Hopf point
 //!   lies on the stability boundary.
 //!
-//! It knows nothing of friction, files or threads; faer runs sequentially (`Par::Seq`).
+//! Dense eigenvalues: generators up to dimension [`FRANCIS_MAX_DIM`] (64) go to a built-in
+//! balance + Hessenberg + Francis double-shift QR (EISPACK `hqr`), which at these sizes is
+//! 2–3× faster than faer's general solver (measured in `docs/perf/stability.md`); larger ones,
+//! or any with [`Eigensolver::Faer`], go to faer, always sequentially (`Par::Seq`: callers run
+//! points in parallel and faer must not nest its own parallelism).
+//!
+//! It knows nothing of friction, files or threads.
 //!
 //! ```
 //! use dde::{LinearDde, Matrix};

@@ -103,3 +103,40 @@ fn zero_delay_is_an_eigenvalue_problem() {
     assert!((sp.roots[0].value - exact).norm() < 1e-14);
     assert_eq!(sp.n_unstable, 0);
 }
+
+#[test]
+fn hopf_check_at_the_scalar_crossing() {
+    use stability::{Spectrum, Workspace, check_hopf};
+    let (mut ws, mut sp) = (Workspace::new(), Spectrum::default());
+    for tau in [0.5, 2.0] {
+        let b = PI / (2.0 * tau);
+        let opts = Options::default();
+        let c = check_hopf(&scalar(b, tau), b, &opts, &mut ws, &mut sp).unwrap();
+        assert!(c.on_boundary, "{c:?}");
+        assert!(c.residual < 1e-14 && c.distance < 1e-12, "{c:?}");
+        assert!(c.others_abscissa < 0.0);
+        // a frequency that is not a root
+        let c = check_hopf(&scalar(b, tau), 1.1 * b, &opts, &mut ws, &mut sp).unwrap();
+        assert!(!c.on_boundary && c.residual > 1e-3, "{c:?}");
+        // on the second branch (bτ = 5π/2) iω is a root but a pair is already unstable
+        let b2 = 5.0 * PI / (2.0 * tau);
+        let c = check_hopf(&scalar(b2, tau), b2, &opts, &mut ws, &mut sp).unwrap();
+        assert!(c.residual < 1e-13, "{c:?}");
+        assert!(!c.on_boundary && c.others_abscissa > 0.0, "{c:?}");
+    }
+}
+
+#[test]
+fn workspace_reuse_gives_identical_results() {
+    use stability::{Spectrum, Workspace, rightmost_roots_with};
+    let (mut ws, mut sp) = (Workspace::new(), Spectrum::default());
+    let cases = [(1.0, 1.0), (10.0, 4.0), (0.3, 0.2), (2.0, 1.5)];
+    for _ in 0..2 {
+        for &(b, tau) in &cases {
+            let dde = scalar(b, tau);
+            rightmost_roots_with(&dde, &Options::default(), &mut ws, &mut sp).unwrap();
+            let fresh = rightmost_roots(&dde, &Options::default()).unwrap();
+            assert_eq!(sp, fresh);
+        }
+    }
+}
