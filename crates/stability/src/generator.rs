@@ -67,6 +67,11 @@ pub(crate) struct GeneratorScratch {
     comps: Vec<usize>,
 }
 
+/// Component `c` enters some delayed term (as [`LinearDde::delayed_mask`], without allocating).
+fn is_delayed(dde: &LinearDde, c: usize) -> bool {
+    dde.terms().iter().any(|t| !t.a.column_is_zero(c))
+}
+
 /// The dimension of the discretised generator.
 pub fn generator_dim(dde: &LinearDde, nodes: usize, kind: Discretisation) -> usize {
     let d = dde.dim();
@@ -74,7 +79,7 @@ pub fn generator_dim(dde: &LinearDde, nodes: usize, kind: Discretisation) -> usi
         return d;
     }
     let m = match kind {
-        Discretisation::Reduced => dde.delayed_mask().iter().filter(|&&b| b).count(),
+        Discretisation::Reduced => (0..d).filter(|&c| is_delayed(dde, c)).count(),
         Discretisation::Full => d,
     };
     d + m * nodes
@@ -102,10 +107,7 @@ impl GeneratorScratch {
         }
         self.comps.clear();
         match kind {
-            Discretisation::Reduced => {
-                let mask = dde.delayed_mask();
-                self.comps.extend((0..d).filter(|&c| mask[c]));
-            }
+            Discretisation::Reduced => self.comps.extend((0..d).filter(|&c| is_delayed(dde, c))),
             Discretisation::Full => self.comps.extend(0..d),
         }
         let m1 = n + 1;
