@@ -555,8 +555,11 @@ mod tests {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(64))]
-        /// Rightmost roots agree with the independent route to 1e-10 for t1 ≤ 4.
+        #![proptest_config(ProptestConfig::with_cases(
+            if std::env::var_os("STICKSLIP_SLOW").is_some() { 1000 } else { 64 }
+        ))]
+        /// Rightmost roots agree with the independent route to 1e-10 for t1 ≤ 4 (64 cases,
+        /// 1000 with `STICKSLIP_SLOW=1`).
         #[test]
         fn rightmost_roots_agree_with_an_independent_route(p in params_strategy()) {
             let ps = point_stability(&p, &SpectralOptions::default()).unwrap();
