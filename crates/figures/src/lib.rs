@@ -1,0 +1,703 @@
+//! # figures — charts from plain columns, to PNG or SVG
+//!
+//! A [`Figure`] is one or more [`Panel`]s side by side; a panel is an [`XyChart`] (lines,
+//! dashed lines and markers, shaded rectangles, vertical marker lines, text notes) or a
+//! [`Heatmap`] (a value over a rectilinear grid with a diverging colour map and its zero
+//! contour traced by marching squares). [`render`] writes the figure to a `.png` or `.svg`
+//! file. A DejaVu Sans font is embedded, so rendering needs no system fonts or libraries.
+//!
+//! The crate knows nothing of friction, datasets or Parquet: the sweep runner turns a dataset
+//! into a figure specification and calls [`render`].
+//!
+//! ```no_run
+//! use figures::{Figure, Panel, Series, SeriesStyle, XyChart, render};
+//! let chart = XyChart {
+//!     title: "x(τ)".into(),
+//!     x_label: "τ".into(),
+//!     y_label: "x".into(),
+//!     series: vec![Series::line("x", (0..100).map(|i| (i as f64, (i as f64 / 10.0).sin())).collect(), 0)],
+//!     ..XyChart::default()
+//! };
+//! render(&Figure::single(Panel::Xy(chart)), std::path::Path::new("x.png")).unwrap();
+//! ```
+#![warn(missing_docs)]
+
+mod contour;
+
+pub use contour::zero_contour;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::Once;
+
+/// Why a figure could not be drawn.
+#[derive(Debug, thiserror::Error)]
+pub enum FigureError {
+    /// The output file's extension is neither `.png` nor `.svg`.
+    #[error("cannot tell the image format of `{0}`: use a .png or .svg file name")]
+    UnknownFormat(String),
+    /// A panel has nothing to draw.
+    #[error("nothing to plot in panel `{0}`: no finite data")]
+    Empty(String),
+    /// A heat map's values do not match its axes.
+    #[error("heat map `{title}`: {got} values for a {nx} x {ny} grid")]
+    GridMismatch {
+        /// Panel title.
+        title: String,
+        /// Number of values given.
+        got: usize,
+        /// Grid columns.
+        nx: usize,
+        /// Grid rows.
+        ny: usize,
+    },
+    /// The drawing backend failed (e.g. the file could not be written).
+    #[error("drawing `{path}` failed: {message}")]
+    Backend {
+        /// Output path.
+        path: String,
+        /// The backend's message.
+        message: String,
+    },
+}
+
+/// How a series is drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SeriesStyle {
+    /// A solid polyline; NaN points break the line.
+    Line,
+    /// A dashed polyline; NaN points break the line.
+    Dashed,
+    /// Filled circles.
+    Points,
+    /// Hollow circles.
+    HollowPoints,
+    /// Crosses (e.g. Hopf points).
+    Crosses,
+}
+
+/// One data series of an [`XyChart`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Series {
+    /// Legend label; `None` keeps the series out of the legend.
+    pub label: Option<String>,
+    /// The points `(x, y)`.
+    pub points: Vec<(f64, f64)>,
+    /// How to draw them.
+    pub style: SeriesStyle,
+    /// Index into the palette.
+    pub color: usize,
+}
+
+impl Series {
+    /// A solid line.
+    pub fn line(label: &str, points: Vec<(f64, f64)>, color: usize) -> Self {
+        Self {
+            label: Some(label.into()),
+            points,
+            style: SeriesStyle::Line,
+            color,
+        }
+    }
+
+    /// Markers.
+    pub fn points(label: &str, points: Vec<(f64, f64)>, color: usize) -> Self {
+        Self {
+            label: Some(label.into()),
+            points,
+            style: SeriesStyle::Points,
+            color,
+        }
+    }
+
+    /// The same series with another style.
+    pub fn with_style(mut self, style: SeriesStyle) -> Self {
+        self.style = style;
+        self
+    }
+
+    /// The same series without a legend entry.
+    pub fn unlabelled(mut self) -> Self {
+        self.label = None;
+        self
+    }
+}
+
+/// A shaded rectangle `[x0, x1] × [y0, y1]` (e.g. a stable or unstable region).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Band {
+    /// Left edge.
+    pub x0: f64,
+    /// Right edge.
+    pub x1: f64,
+    /// Bottom edge.
+    pub y0: f64,
+    /// Top edge.
+    pub y1: f64,
+    /// Palette index.
+    pub color: usize,
+    /// Opacity in (0, 1].
+    pub opacity: f64,
+}
+
+/// A text note at data coordinates.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Note {
+    /// x position.
+    pub x: f64,
+    /// y position.
+    pub y: f64,
+    /// The text.
+    pub text: String,
+}
+
+/// A line/point chart.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct XyChart {
+    /// Panel title.
+    pub title: String,
+    /// x-axis label.
+    pub x_label: String,
+    /// y-axis label.
+    pub y_label: String,
+    /// The data.
+    pub series: Vec<Series>,
+    /// Shaded rectangles, drawn first.
+    pub bands: Vec<Band>,
+    /// Vertical lines at these x (e.g. schedule switch times).
+    pub vlines: Vec<f64>,
+    /// Text notes.
+    pub notes: Vec<Note>,
+    /// Fixed x range; `None` fits the data.
+    pub x_range: Option<(f64, f64)>,
+    /// Fixed y range; `None` fits the data.
+    pub y_range: Option<(f64, f64)>,
+}
+
+/// A value over a rectilinear grid.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Heatmap {
+    /// Panel title.
+    pub title: String,
+    /// x-axis label.
+    pub x_label: String,
+    /// y-axis label.
+    pub y_label: String,
+    /// Grid x values, increasing.
+    pub xs: Vec<f64>,
+    /// Grid y values, increasing.
+    pub ys: Vec<f64>,
+    /// Values row-major over (y, x): `values[j * xs.len() + i]` at `(xs[i], ys[j])`; NaN = none.
+    pub values: Vec<f64>,
+    /// What the colour means (shown in the title line).
+    pub value_label: String,
+    /// Trace the zero contour.
+    pub zero_contour: bool,
+    /// Series drawn on top (e.g. Hopf curves).
+    pub overlay: Vec<Series>,
+}
+
+/// A chart panel.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Panel {
+    /// Line/point chart.
+    Xy(XyChart),
+    /// Heat map.
+    Heatmap(Heatmap),
+}
+
+/// One or more panels side by side.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Figure {
+    /// Panels, left to right.
+    pub panels: Vec<Panel>,
+    /// Width in pixels of one panel.
+    pub panel_width: u32,
+    /// Height in pixels.
+    pub height: u32,
+}
+
+impl Figure {
+    /// A one-panel figure of 900 × 600 pixels.
+    pub fn single(panel: Panel) -> Self {
+        Self {
+            panels: vec![panel],
+            panel_width: 900,
+            height: 600,
+        }
+    }
+
+    /// Panels side by side, 700 × 560 pixels each.
+    pub fn row(panels: Vec<Panel>) -> Self {
+        Self {
+            panels,
+            panel_width: 700,
+            height: 560,
+        }
+    }
+}
+
+/// A colour-blind-friendly qualitative palette (Okabe–Ito), cycled by index.
+pub fn palette(i: usize) -> RGBColor {
+    const P: [RGBColor; 8] = [
+        RGBColor(0, 114, 178),
+        RGBColor(213, 94, 0),
+        RGBColor(0, 158, 115),
+        RGBColor(204, 121, 167),
+        RGBColor(230, 159, 0),
+        RGBColor(86, 180, 233),
+        RGBColor(0, 0, 0),
+        RGBColor(240, 228, 66),
+    ];
+    P[i % P.len()]
+}
+
+const FONT: &str = "sans-serif";
+static FONT_ONCE: Once = Once::new();
+
+fn register_font() {
+    FONT_ONCE.call_once(|| {
+        // The embedded font is a valid TrueType file; failure would only drop text.
+        let _ = plotters::style::register_font(
+            FONT,
+            FontStyle::Normal,
+            include_bytes!("../assets/DejaVuSans.ttf"),
+        );
+    });
+}
+
+/// Draw `fig` into `path` (`.png` or `.svg`, by extension).
+pub fn render(fig: &Figure, path: &Path) -> Result<(), FigureError> {
+    register_font();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    let n = fig.panels.len().max(1) as u32;
+    let size = (fig.panel_width * n, fig.height);
+    let shown = path.display().to_string();
+    let backend_err = |e: String| FigureError::Backend {
+        path: shown.clone(),
+        message: e,
+    };
+    match ext.as_deref() {
+        Some("png") => {
+            let root = BitMapBackend::new(path, size).into_drawing_area();
+            draw_panels(fig, &root).map_err(backend_err)?;
+            root.present().map_err(|e| backend_err(e.to_string()))
+        }
+        Some("svg") => {
+            let root = SVGBackend::new(path, size).into_drawing_area();
+            draw_panels(fig, &root).map_err(backend_err)?;
+            root.present().map_err(|e| backend_err(e.to_string()))
+        }
+        _ => Err(FigureError::UnknownFormat(shown)),
+    }
+}
+
+fn draw_panels<DB: DrawingBackend>(
+    fig: &Figure,
+    root: &DrawingArea<DB, Shift>,
+) -> Result<(), String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let areas = root.split_evenly((1, fig.panels.len().max(1)));
+    for (panel, area) in fig.panels.iter().zip(areas.iter()) {
+        match panel {
+            Panel::Xy(c) => draw_xy(c, area)?,
+            Panel::Heatmap(h) => draw_heatmap(h, area)?,
+        }
+    }
+    Ok(())
+}
+
+/// Finite bounds of some values, padded by 5 % (or ±0.5 when flat).
+fn bounds(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    if !(lo.is_finite() && hi.is_finite()) {
+        return None;
+    }
+    if hi - lo <= 1e-12 * lo.abs().max(1.0) {
+        return Some((lo - 0.5, hi + 0.5));
+    }
+    let pad = 0.05 * (hi - lo);
+    Some((lo - pad, hi + pad))
+}
+
+/// Split a polyline at non-finite points.
+fn runs(points: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
+    let mut out = vec![Vec::new()];
+    for &(x, y) in points {
+        if x.is_finite() && y.is_finite() {
+            if let Some(last) = out.last_mut() {
+                last.push((x, y));
+            }
+        } else if out.last().is_some_and(|l| !l.is_empty()) {
+            out.push(Vec::new());
+        }
+    }
+    out.retain(|r| !r.is_empty());
+    out
+}
+
+fn draw_xy<DB: DrawingBackend>(c: &XyChart, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    let all = || c.series.iter().flat_map(|s| s.points.iter().copied());
+    let xr = c
+        .x_range
+        .or_else(|| bounds(all().map(|p| p.0).chain(c.vlines.iter().copied())))
+        .ok_or_else(|| FigureError::Empty(c.title.clone()).to_string())?;
+    let yr = c
+        .y_range
+        .or_else(|| bounds(all().map(|p| p.1)))
+        .ok_or_else(|| FigureError::Empty(c.title.clone()).to_string())?;
+    let mut chart = ChartBuilder::on(area)
+        .caption(&c.title, (FONT, 22))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(&c.x_label)
+        .y_desc(&c.y_label)
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 18))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for b in &c.bands {
+        let color = palette(b.color).mix(b.opacity.clamp(0.02, 1.0)).filled();
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(b.x0, b.y0), (b.x1, b.y1)],
+                color,
+            )))
+            .map_err(|e| e.to_string())?;
+    }
+    for &x in &c.vlines {
+        let style = RGBColor(120, 120, 120).stroke_width(1);
+        chart
+            .draw_series(DashedLineSeries::new(
+                vec![(x, yr.0), (x, yr.1)],
+                6,
+                4,
+                style,
+            ))
+            .map_err(|e| e.to_string())?;
+    }
+    let mut labelled = false;
+    for s in &c.series {
+        let color = palette(s.color);
+        let label = s.label.clone();
+        labelled |= label.is_some();
+        let legend = move |(x, y): (i32, i32)| {
+            PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
+        };
+        match s.style {
+            SeriesStyle::Line | SeriesStyle::Dashed => {
+                for (k, run) in runs(&s.points).into_iter().enumerate() {
+                    let anno = if s.style == SeriesStyle::Line {
+                        chart.draw_series(LineSeries::new(run, color.stroke_width(2)))
+                    } else {
+                        chart.draw_series(DashedLineSeries::new(run, 8, 5, color.stroke_width(2)))
+                    }
+                    .map_err(|e| e.to_string())?;
+                    if let (0, Some(l)) = (k, &label) {
+                        anno.label(l.as_str()).legend(legend);
+                    }
+                }
+            }
+            SeriesStyle::Points | SeriesStyle::HollowPoints | SeriesStyle::Crosses => {
+                let style = s.style;
+                let pts = s
+                    .points
+                    .iter()
+                    .copied()
+                    .filter(|p| p.0.is_finite() && p.1.is_finite());
+                let anno = chart
+                    .draw_series(pts.map(move |p| -> DynElement<'static, DB, (f64, f64)> {
+                        match style {
+                            SeriesStyle::Points => Circle::new(p, 3, color.filled()).into_dyn(),
+                            SeriesStyle::HollowPoints => {
+                                Circle::new(p, 3, color.stroke_width(1)).into_dyn()
+                            }
+                            _ => Cross::new(p, 6, color.stroke_width(2)).into_dyn(),
+                        }
+                    }))
+                    .map_err(|e| e.to_string())?;
+                if let Some(l) = &label {
+                    anno.label(l.as_str()).legend(legend);
+                }
+            }
+        }
+    }
+    for n in &c.notes {
+        chart
+            .draw_series(std::iter::once(Text::new(
+                n.text.clone(),
+                (n.x, n.y),
+                (FONT, 18),
+            )))
+            .map_err(|e| e.to_string())?;
+    }
+    if labelled {
+        chart
+            .configure_series_labels()
+            .label_font((FONT, 15))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+/// Diverging colour: blue (negative) – white (0) – red (positive), `t ∈ [−1, 1]`.
+fn diverging(t: f64) -> RGBColor {
+    let t = t.clamp(-1.0, 1.0);
+    let lerp = |a: f64, b: f64, s: f64| (a + (b - a) * s).round() as u8;
+    if t < 0.0 {
+        let s = -t;
+        RGBColor(
+            lerp(247.0, 33.0, s),
+            lerp(247.0, 102.0, s),
+            lerp(247.0, 172.0, s),
+        )
+    } else {
+        RGBColor(
+            lerp(247.0, 178.0, t),
+            lerp(247.0, 24.0, t),
+            lerp(247.0, 43.0, t),
+        )
+    }
+}
+
+/// Cell edges around sorted centres.
+fn edges(c: &[f64]) -> Vec<f64> {
+    match c.len() {
+        0 => Vec::new(),
+        1 => vec![c[0] - 0.5, c[0] + 0.5],
+        n => {
+            let mut e = Vec::with_capacity(n + 1);
+            e.push(c[0] - 0.5 * (c[1] - c[0]));
+            for w in c.windows(2) {
+                e.push(0.5 * (w[0] + w[1]));
+            }
+            e.push(c[n - 1] + 0.5 * (c[n - 1] - c[n - 2]));
+            e
+        }
+    }
+}
+
+fn draw_heatmap<DB: DrawingBackend>(
+    h: &Heatmap,
+    area: &DrawingArea<DB, Shift>,
+) -> Result<(), String> {
+    let (nx, ny) = (h.xs.len(), h.ys.len());
+    if h.values.len() != nx * ny {
+        return Err(FigureError::GridMismatch {
+            title: h.title.clone(),
+            got: h.values.len(),
+            nx,
+            ny,
+        }
+        .to_string());
+    }
+    let scale = h
+        .values
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    if nx == 0 || ny == 0 || scale == 0.0 && h.values.iter().all(|v| !v.is_finite()) {
+        return Err(FigureError::Empty(h.title.clone()).to_string());
+    }
+    let (ex, ey) = (edges(&h.xs), edges(&h.ys));
+    let title = if h.value_label.is_empty() {
+        h.title.clone()
+    } else {
+        format!(
+            "{}  (colour: {}, |max| = {:.3e})",
+            h.title, h.value_label, scale
+        )
+    };
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, 20))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(ex[0]..ex[nx], ey[0]..ey[ny])
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(&h.x_label)
+        .y_desc(&h.y_label)
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 18))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let scale = if scale > 0.0 { scale } else { 1.0 };
+    let cells = (0..ny)
+        .flat_map(|j| (0..nx).map(move |i| (i, j)))
+        .filter_map(|(i, j)| {
+            let v = h.values[j * nx + i];
+            v.is_finite().then(|| {
+                // signed square root spreads small values near the boundary
+                let t = (v / scale).signum() * (v.abs() / scale).sqrt();
+                Rectangle::new(
+                    [(ex[i], ey[j]), (ex[i + 1], ey[j + 1])],
+                    diverging(t).filled(),
+                )
+            })
+        });
+    chart.draw_series(cells).map_err(|e| e.to_string())?;
+    if h.zero_contour {
+        let segs = zero_contour(&h.xs, &h.ys, &h.values);
+        chart
+            .draw_series(
+                segs.into_iter()
+                    .map(|(a, b)| PathElement::new(vec![a, b], BLACK.stroke_width(2))),
+            )
+            .map_err(|e| e.to_string())?
+            .label(format!("{} = 0", h.value_label))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(3)));
+    }
+    for s in &h.overlay {
+        let color = palette(s.color);
+        for run in runs(&s.points) {
+            chart
+                .draw_series(LineSeries::new(run, color.stroke_width(2)))
+                .map_err(|e| e.to_string())?;
+        }
+    }
+    if h.zero_contour {
+        chart
+            .configure_series_labels()
+            .label_font((FONT, 15))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tmp(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("figures-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir.join(name)
+    }
+
+    fn sample_chart() -> XyChart {
+        XyChart {
+            title: "test".into(),
+            x_label: "t1".into(),
+            y_label: "kc1".into(),
+            series: vec![
+                Series::line(
+                    "a",
+                    (0..50)
+                        .map(|i| (i as f64, (i as f64 * 0.2).sin()))
+                        .collect(),
+                    0,
+                ),
+                Series::points("b", vec![(1.0, 0.5), (f64::NAN, 1.0), (3.0, -0.5)], 1)
+                    .with_style(SeriesStyle::Crosses),
+            ],
+            bands: vec![Band {
+                x0: 0.0,
+                x1: 10.0,
+                y0: -1.0,
+                y1: 0.0,
+                color: 2,
+                opacity: 0.2,
+            }],
+            vlines: vec![25.0],
+            notes: vec![Note {
+                x: 5.0,
+                y: 0.5,
+                text: "A".into(),
+            }],
+            ..XyChart::default()
+        }
+    }
+
+    #[test]
+    fn renders_png_and_svg() {
+        for name in ["xy.png", "xy.svg"] {
+            let p = tmp(name);
+            render(&Figure::single(Panel::Xy(sample_chart())), &p).unwrap();
+            let bytes = std::fs::read(&p).unwrap();
+            assert!(bytes.len() > 1000, "{name} is {} bytes", bytes.len());
+            if name.ends_with("png") {
+                assert_eq!(&bytes[1..4], b"PNG");
+            } else {
+                let text = String::from_utf8(bytes).unwrap();
+                assert!(text.contains("<svg") && text.contains("kc1"));
+            }
+        }
+    }
+
+    #[test]
+    fn renders_heatmap_with_contour() {
+        let xs: Vec<f64> = (0..20).map(|i| i as f64 / 19.0).collect();
+        let ys = xs.clone();
+        let values: Vec<f64> = ys
+            .iter()
+            .flat_map(|&y| xs.iter().map(move |&x| x + y - 1.0))
+            .collect();
+        let h = Heatmap {
+            title: "re1".into(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            xs,
+            ys,
+            values,
+            value_label: "re1".into(),
+            zero_contour: true,
+            overlay: vec![],
+        };
+        let p = tmp("heat.png");
+        render(
+            &Figure::row(vec![Panel::Heatmap(h), Panel::Xy(sample_chart())]),
+            &p,
+        )
+        .unwrap();
+        assert!(std::fs::metadata(&p).unwrap().len() > 1000);
+    }
+
+    #[test]
+    fn errors_are_values() {
+        let e = render(
+            &Figure::single(Panel::Xy(sample_chart())),
+            Path::new("x.jpg"),
+        )
+        .unwrap_err();
+        assert!(matches!(e, FigureError::UnknownFormat(_)));
+        let empty = XyChart {
+            title: "nothing".into(),
+            ..XyChart::default()
+        };
+        let e = render(&Figure::single(Panel::Xy(empty)), &tmp("e.png")).unwrap_err();
+        assert!(e.to_string().contains("nothing to plot"), "{e}");
+        let bad = Heatmap {
+            title: "bad".into(),
+            xs: vec![0.0, 1.0],
+            ys: vec![0.0],
+            values: vec![1.0],
+            ..Heatmap::default()
+        };
+        let e = render(&Figure::single(Panel::Heatmap(bad)), &tmp("b.png")).unwrap_err();
+        assert!(e.to_string().contains("1 values for a 2 x 1 grid"), "{e}");
+    }
+}
