@@ -209,9 +209,9 @@ impl History {
         i
     }
 
-    /// `x(s)` for the components in `mask` (`None` for all) into `out`.
+    /// `x(s)` into `out`.
     #[inline]
-    pub(crate) fn eval(&mut self, s: f64, mask: Option<&[bool]>, out: &mut [f64]) {
+    pub(crate) fn eval(&mut self, s: f64, out: &mut [f64]) {
         if s < self.t0 || self.len == 0 {
             self.initial.eval(s, out);
             return;
@@ -221,11 +221,26 @@ impl History {
         let p = self.slot(i);
         let theta = (s - self.starts[p]) / self.steps[p];
         let c = &self.coefs[p * 5 * d..(p + 1) * 5 * d];
-        for j in 0..d {
-            if mask.is_some_and(|m| !m[j]) {
-                out[j] = 0.0;
-                continue;
-            }
+        for (j, o) in out.iter_mut().enumerate().take(d) {
+            *o = dense_value(c, d, j, theta);
+        }
+    }
+
+    /// `x(s)` for the components listed in `which` into `out`, the others set to zero
+    /// (before `t0` all components come from the initial function).
+    #[inline]
+    pub(crate) fn eval_components(&mut self, s: f64, which: &[usize], out: &mut [f64]) {
+        if s < self.t0 || self.len == 0 {
+            self.initial.eval(s, out);
+            return;
+        }
+        let d = self.d;
+        let i = self.locate(s);
+        let p = self.slot(i);
+        let theta = (s - self.starts[p]) / self.steps[p];
+        let c = &self.coefs[p * 5 * d..(p + 1) * 5 * d];
+        out.fill(0.0);
+        for &j in which {
             out[j] = dense_value(c, d, j, theta);
         }
     }
@@ -290,7 +305,7 @@ mod tests {
             if k % 997 == 0 && t > 2.0 {
                 let mut out = [0.0];
                 for s in [t - 0.999, t - 0.5, t + 0.5 * dt, t - 0.25] {
-                    h.eval(s, None, &mut out);
+                    h.eval(s, &mut out);
                     assert!((out[0] - s).abs() < 1e-12, "{s}: {}", out[0]);
                 }
             }

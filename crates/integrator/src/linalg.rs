@@ -6,7 +6,10 @@
 
 /// In-place LU of the row-major `n × n` matrix `a` with row pivots `piv`.
 /// Returns `false` if a pivot is zero or not finite (singular matrix).
-pub(crate) fn lu_factor(n: usize, a: &mut [f64], piv: &mut [usize]) -> bool {
+/// `N` is the dimension when known at compile time (`0`: use `n`).
+#[inline]
+pub(crate) fn lu_factor<const N: usize>(n: usize, a: &mut [f64], piv: &mut [usize]) -> bool {
+    let n = if N == 0 { n } else { N };
     for k in 0..n {
         let mut p = k;
         let mut best = a[k * n + k].abs();
@@ -41,7 +44,10 @@ pub(crate) fn lu_factor(n: usize, a: &mut [f64], piv: &mut [usize]) -> bool {
 }
 
 /// Solve `LU x = P b` in place (`b` becomes `x`), with the factors of [`lu_factor`].
-pub(crate) fn lu_solve(n: usize, lu: &[f64], piv: &[usize], b: &mut [f64]) {
+/// `N` as in [`lu_factor`].
+#[inline]
+pub(crate) fn lu_solve<const N: usize>(n: usize, lu: &[f64], piv: &[usize], b: &mut [f64]) {
+    let n = if N == 0 { n } else { N };
     for k in 0..n {
         b.swap(k, piv[k]);
     }
@@ -76,9 +82,14 @@ mod tests {
             for i in 0..3 { a[i * 3 + i] += 4.0; }
             let a0 = a.clone();
             let mut piv = [0usize; 3];
-            prop_assert!(lu_factor(3, &mut a, &mut piv));
+            prop_assert!(lu_factor::<0>(3, &mut a, &mut piv));
             let mut x = b.clone();
-            lu_solve(3, &a, &piv, &mut x);
+            lu_solve::<0>(3, &a, &piv, &mut x);
+            // the compile-time-dimension versions give the same bits
+            let (mut a3, mut piv3, mut x3) = (a0.clone(), [0usize; 3], b.clone());
+            prop_assert!(lu_factor::<3>(3, &mut a3, &mut piv3));
+            lu_solve::<3>(3, &a3, &piv3, &mut x3);
+            prop_assert_eq!(&x3, &x);
             for i in 0..3 {
                 let r: f64 = (0..3).map(|j| a0[i * 3 + j] * x[j]).sum::<f64>() - b[i];
                 prop_assert!(r.abs() < 1e-13);
@@ -90,6 +101,6 @@ mod tests {
     fn singular_is_reported() {
         let mut a = [1.0, 2.0, 2.0, 4.0];
         let mut piv = [0usize; 2];
-        assert!(!lu_factor(2, &mut a, &mut piv));
+        assert!(!lu_factor::<0>(2, &mut a, &mut piv));
     }
 }

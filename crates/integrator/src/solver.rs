@@ -208,7 +208,8 @@ pub struct Integrator<S: DelaySystem> {
     opts: Options,
     d: usize,
     delays: Vec<f64>,
-    mask: Vec<bool>,
+    /// Indices of the components that enter delayed.
+    delayed_idx: Vec<usize>,
     tau_min: f64,
     span: f64,
     t: f64,
@@ -260,7 +261,7 @@ impl<S: DelaySystem> Integrator<S> {
         let mut it = Self {
             d,
             delays: Vec::new(),
-            mask: Vec::new(),
+            delayed_idx: Vec::new(),
             tau_min: f64::INFINITY,
             span: 0.0,
             t: t0,
@@ -307,7 +308,9 @@ impl<S: DelaySystem> Integrator<S> {
     fn install_system_shape(&mut self) {
         let d = self.d;
         self.delays = self.sys.delays().to_vec();
-        self.mask = self.sys.delayed_components();
+        self.delayed_idx = (self.sys.delayed_components().iter().enumerate())
+            .filter_map(|(j, &m)| m.then_some(j))
+            .collect();
         self.tau_min = self.delays.iter().copied().fold(f64::INFINITY, f64::min);
         let tau_max = self.delays.iter().copied().fold(0.0, f64::max);
         self.span = self.span.max(tau_max).max(self.opts.history_span);
@@ -397,7 +400,7 @@ impl<S: DelaySystem> Integrator<S> {
 
     /// The solution at `s` in `[t − span, t]` (or the initial function before `t0`).
     pub fn history_at(&mut self, s: f64, out: &mut [f64]) {
-        self.history.eval(s, None, out);
+        self.history.eval(s, out);
     }
 
     /// Samples of the history over `[t − back, t]`: per step the nodes θ = 0, ¼, ½, ¾, plus the
@@ -413,7 +416,7 @@ impl<S: DelaySystem> Integrator<S> {
         for k in 0..self.delays.len() {
             let tk = s - self.delays[k];
             self.history
-                .eval(tk, Some(&self.mask), &mut self.xd[k * d..(k + 1) * d]);
+                .eval_components(tk, &self.delayed_idx, &mut self.xd[k * d..(k + 1) * d]);
         }
     }
 
@@ -538,9 +541,16 @@ impl<S: DelaySystem> Integrator<S> {
                 };
                 break;
             }
-            let trial = match self.mode {
-                Method::Rosenbrock => self.rosenbrock_step(h),
-                _ => self.dopri_step(h),
+            // small dimensions get steppers with the dimension fixed at compile time
+            // (unrolled component loops); `0` is the generic one
+            let trial = match (self.mode, self.d) {
+                (Method::Rosenbrock, 2) => self.rosenbrock_step::<2>(h),
+                (Method::Rosenbrock, 3) => self.rosenbrock_step::<3>(h),
+                (Method::Rosenbrock, _) => self.rosenbrock_step::<0>(h),
+                (_, 1) => self.dopri_step::<1>(h),
+                (_, 2) => self.dopri_step::<2>(h),
+                (_, 3) => self.dopri_step::<3>(h),
+                _ => self.dopri_step::<0>(h),
             };
             match trial {
                 Trial::Accepted => {
@@ -594,8 +604,9 @@ impl<S: DelaySystem> Integrator<S> {
 
     /// One Dormand–Prince trial step of size `h` from `(t, y)`; on acceptance `y1`, `k[6]`
     /// (= f(y1)) and the dense coefficients are set and `self.h` is the next step.
-    fn dopri_step(&mut self, h: f64) -> Trial {
-        let d = self.d;
+    /// `D` is the dimension when it is known at compile time, `0` otherwise.
+    fn dopri_step<const D: usize>(&mut self, h: f64) -> Trial {
+        let d = if D == 0 { self.d } else { D };
         let t = self.t;
         self.k[..d].copy_from_slice(&self.f);
         let rows: [&[f64]; 5] = [&[DP_A21], &DP_A3, &DP_A4, &DP_A5, &DP_A6];
@@ -635,14 +646,16 @@ impl<S: DelaySystem> Integrator<S> {
         const BETA: f64 = 0.04;
         const SAFE: f64 = 0.9;
         let expo1 = 0.2 - BETA * 0.75;
-        let fac11 = err.powf(expo1);
+        // err^expo1 and err^β from one logarithm (two `powf` cost more than `ln` + 2 `exp`)
+        let lerr = err.ln();
+        let fac11 = (expo1 * lerr).exp();
         if err <= 1.0 {
             let fac = (fac11 / self.facold_beta / SAFE).clamp(0.1, 5.0);
             let mut hnew = h / fac;
             if self.last_rejected {
                 hnew = hnew.min(h);
             }
-            self.facold_beta = err.max(1e-4).powf(BETA);
+            self.facold_beta = (BETA * lerr.max(LN_1E_4)).exp();
             self.last_rejected = false;
             // dense output (contd5)
             for i in 0..d {
@@ -695,9 +708,9 @@ impl<S: DelaySystem> Integrator<S> {
     }
 
     /// One Rodas4 trial step; same contract as [`Self::dopri_step`] (`f` is refreshed by the
-    /// caller after acceptance).
-    fn rosenbrock_step(&mut self, h: f64) -> Trial {
-        let d = self.d;
+    /// caller after acceptance). `D` as in [`Self::dopri_step`].
+    fn rosenbrock_step<const D: usize>(&mut self, h: f64) -> Trial {
+        let d = if D == 0 { self.d } else { D };
         let t = self.t;
         // Jacobians at (t, y, x(t − τ)) and ∂f/∂t through the history.
         self.delayed_at(t);
@@ -735,7 +748,7 @@ impl<S: DelaySystem> Integrator<S> {
             self.lu[i * d + i] += fac0;
         }
         self.stats.lu_decompositions += 1;
-        if !lu_factor(d, &mut self.lu, &mut self.piv) {
+        if !lu_factor::<D>(d, &mut self.lu, &mut self.piv) {
             return Trial::NotFinite;
         }
         // g_i are stored in k[0..6].
@@ -743,7 +756,7 @@ impl<S: DelaySystem> Integrator<S> {
         for i in 0..d {
             self.k[i] = self.f[i] + h * RO_D[0] * self.dfdt[i];
         }
-        lu_solve(d, &self.lu, &self.piv, &mut self.k[..d]);
+        lu_solve::<D>(d, &self.lu, &self.piv, &mut self.k[..d]);
         let a_rows: [&[f64]; 4] = [&[RO_A21], &RO_A3, &RO_A4, &RO_A5];
         let c_rows: [&[f64]; 5] = [&[RO_C21], &RO_C3, &RO_C4, &RO_C5, &RO_C6];
         for s in 1..6 {
@@ -772,7 +785,7 @@ impl<S: DelaySystem> Integrator<S> {
                 }
                 self.k[s * d + i] += acc / h + h * dcoef * self.dfdt[i];
             }
-            lu_solve(d, &self.lu, &self.piv, &mut self.k[s * d..(s + 1) * d]);
+            lu_solve::<D>(d, &self.lu, &self.piv, &mut self.k[s * d..(s + 1) * d]);
         }
         for i in 0..d {
             self.y1[i] = self.ytmp[i] + self.k[5 * d + i];
@@ -781,11 +794,12 @@ impl<S: DelaySystem> Integrator<S> {
         if !err.is_finite() || !self.y1.iter().all(|v| v.is_finite()) {
             return Trial::NotFinite;
         }
-        let fac = (err.powf(0.25) / 0.9).clamp(1.0 / 6.0, 5.0);
+        // x^¼ as two square roots (exact up to rounding, far cheaper than `powf`)
+        let fac = (err.sqrt().sqrt() / 0.9).clamp(1.0 / 6.0, 5.0);
         let mut hnew = h / fac;
         if err <= 1.0 {
             if !self.ro_first {
-                let facgus = (self.ro_hacc / h * (err * err / self.ro_erracc).powf(0.25) / 0.9)
+                let facgus = (self.ro_hacc / h * (err * err / self.ro_erracc).sqrt().sqrt() / 0.9)
                     .clamp(1.0 / 6.0, 5.0);
                 hnew = h / fac.max(facgus);
             }
@@ -840,6 +854,9 @@ impl<S: DelaySystem> Integrator<S> {
     }
 }
 
+/// `ln(1e-4)`, the floor of `ln err` in the PI controller's memory (`dopri5`).
+const LN_1E_4: f64 = -9.210_340_371_976_182;
+
 /// Which vectors `eval_rhs` reads and writes.
 #[derive(Clone, Copy)]
 enum Vec2 {
@@ -851,9 +868,20 @@ enum Vec2 {
 /// `ρ(J) ≈ (Π_m ‖J v_m‖)^{1/8}` over the normalised power iterates `v_m`, m = 9..16
 /// (Gelfand's formula after 8 warm-up iterations).
 fn spectral_radius_estimate(d: usize, j: &[f64]) -> f64 {
+    // no allocation for small systems (this runs after every Rodas4 step in `Auto`)
+    const SMALL: usize = 8;
+    if d <= SMALL {
+        let (mut v, mut w) = ([0.0; SMALL], [0.0; SMALL]);
+        spectral_radius_in(d, j, &mut v[..d], &mut w[..d])
+    } else {
+        spectral_radius_in(d, j, &mut vec![0.0; d], &mut vec![0.0; d])
+    }
+}
+
+/// [`spectral_radius_estimate`] with scratch vectors `v`, `w` of length `d`.
+fn spectral_radius_in(d: usize, j: &[f64], v: &mut [f64], w: &mut [f64]) -> f64 {
     const M: usize = 16;
-    let mut v = vec![1.0 / (d as f64).sqrt(); d];
-    let mut w = vec![0.0; d];
+    v.fill(1.0 / (d as f64).sqrt());
     let mut log_growth = 0.0;
     for m in 0..M {
         for i in 0..d {

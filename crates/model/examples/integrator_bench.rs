@@ -5,24 +5,37 @@
 //! cargo run --release -p model --example integrator_bench [out_dir]
 //! ```
 //!
+//! Environment: `BENCH_RUNS` (timed runs, default 21), `BENCH_ONLY` (`Auto`, `Explicit` or
+//! `Rosenbrock`: only that method), `BENCH_NO_REF=1` (no reference run, errors NaN), for
+//! profiles and instruction counts.
+//!
 //! For each case (kc1 = 2, vb = 0.18: stick-slip; kc1 = 9, vb = 0.1: small pure-slip cycle;
 //! t1 = 0.75, paper parameters otherwise; history = equilibrium + (0.01, 0, 0)) it integrates
 //! [0, 1000] at rtol = atol = 1e-12 (reference, written to `out_dir/reference_<case>.csv` as
 //! t, x, u, z every 0.5) and at rtol = atol = 1e-8 (and 3e-9), and prints steps, RHS evaluations, the
-//! max error of x over the samples with t ≥ 1 (as the jitcdde script), and the medians of
-//! 11 runs of the wall time and of the thread's CPU time (`/proc/thread-self/schedstat`,
-//! robust when other jobs share the machine).
+//! max error of x over the samples with t ≥ 1 (as the jitcdde script), the median wall time
+//! of 21 runs and the mean of the thread's CPU time over them (`/proc/thread-self/schedstat`,
+//! robust when other jobs share the machine; tick-quantised per run, hence the mean).
 
 use model::Params;
 use model::simulation::{Method, SimulationOptions, simulate};
 use std::io::Write;
 use std::time::Instant;
 
+/// Timed repetitions per configuration.
+const RUNS: usize = 21;
+
 fn main() -> std::io::Result<()> {
     let out_dir = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "target/bench".into());
     std::fs::create_dir_all(&out_dir)?;
+    // for profiling and instruction counts: fewer timed runs, one method only
+    let timed = std::env::var("BENCH_RUNS")
+        .ok()
+        .and_then(|r| r.parse().ok())
+        .unwrap_or(RUNS);
+    let only = std::env::var("BENCH_ONLY").ok();
     let cases = [("stickslip", 2.0, 0.18), ("pureslip", 9.0, 0.1)];
     for (name, kc1, vb) in cases {
         let p = Params {
@@ -39,11 +52,18 @@ fn main() -> std::io::Result<()> {
             output_interval: Some(0.5),
             ..SimulationOptions::default()
         };
-        let reference = simulate(&p, &[], &opts(1e-12, Method::Explicit));
+        let no_ref = std::env::var_os("BENCH_NO_REF").is_some();
+        let reference = simulate(
+            &p,
+            &[],
+            &opts(if no_ref { 1e-3 } else { 1e-12 }, Method::Explicit),
+        );
         assert!(reference.status.is_ok(), "{}", reference.status);
-        let mut f = std::fs::File::create(format!("{out_dir}/reference_{name}.csv"))?;
-        for r in &reference.timeseries {
-            writeln!(f, "{:.17e},{:.17e},{:.17e},{:.17e}", r[0], r[1], r[2], r[3])?;
+        if !no_ref {
+            let mut f = std::fs::File::create(format!("{out_dir}/reference_{name}.csv"))?;
+            for r in &reference.timeseries {
+                writeln!(f, "{:.17e},{:.17e},{:.17e},{:.17e}", r[0], r[1], r[2], r[3])?;
+            }
         }
         let runs = [
             (Method::Auto, 1e-8),
@@ -63,7 +83,11 @@ fn main() -> std::io::Result<()> {
                 .filter(|(a, _)| a[0] >= 1.0)
                 .map(|(a, b)| (a[1] - b[1]).abs())
                 .fold(0.0, f64::max);
-            let (mut wall, mut cpu): (Vec<f64>, Vec<f64>) = (0..11)
+            let err = if no_ref { f64::NAN } else { err };
+            if only.as_ref().is_some_and(|m| *m != format!("{method:?}")) {
+                continue;
+            }
+            let (mut wall, cpu): (Vec<f64>, Vec<f64>) = (0..timed)
                 .map(|_| {
                     let (t0, c0) = (Instant::now(), cpu_seconds());
                     let s = simulate(&p, &[], &o);
@@ -72,16 +96,18 @@ fn main() -> std::io::Result<()> {
                 })
                 .unzip();
             wall.sort_by(f64::total_cmp);
-            cpu.sort_by(f64::total_cmp);
+            // the scheduler accounts CPU time in ticks (4 ms here), so a single run's figure
+            // is quantised: the mean over all runs is unbiased, a median is not
+            let cpu_mean = cpu.iter().sum::<f64>() / timed as f64;
             println!(
-                "{name} {method:?} rtol=atol={tol:e}: method {} steps {} rejected {} rhs {} jac {} max|x err| {err:.3e} median wall {:.2} ms cpu {:.2} ms; summary {:?}",
+                "{name} {method:?} rtol=atol={tol:e}: method {} steps {} rejected {} rhs {} jac {} max|x err| {err:.3e} median wall {:.2} ms mean cpu {:.2} ms; summary {:?}",
                 sim.method,
                 sim.steps,
                 sim.rejected,
                 sim.rhs_evals,
                 sim.jac_evals,
-                wall[5] * 1e3,
-                cpu[5] * 1e3,
+                wall.get(timed / 2).map_or(f64::NAN, |w| w * 1e3),
+                cpu_mean * 1e3,
                 sim.summary
             );
         }

@@ -467,6 +467,25 @@ impl Accumulator {
         }
     }
 
+    /// Whether the panel loop of [`Self::observe`] can change anything on a step with the
+    /// monomial coefficients `px`, `pu` (θ ∈ [0, 1]) and running mean `m`. It cannot when, by
+    /// the bound `|p(θ) − a0| ≤ Σ_{k≥1} |a_k|` (with a rounding margin): `|vr|` stays above
+    /// the stick tolerance (no stick time, no sign change of `vr`), `u` stays inside the
+    /// extrema seen so far, and `x` stays on one side of `m` without an upward crossing at
+    /// the first panel end. Most steps of a long run are of this kind.
+    fn panels_needed(&self, px: &[f64; 5], pu: &[f64; 5], m: f64) -> bool {
+        let (rx, ru) = (abs_sum(px), abs_sum(pu));
+        let ex = 1e-12 * (px[0].abs() + rx + m.abs());
+        let eu = 1e-12 * (pu[0].abs() + ru + self.vb.abs());
+        let (u_lo, u_hi) = (pu[0] - ru - eu, pu[0] + ru + eu);
+        let no_stick = u_hi < self.vb - self.stick_tol || u_lo > self.vb + self.stick_tol;
+        let u_inside = u_lo >= self.u_min && u_hi <= self.u_max;
+        let x_below = px[0] + rx + ex < m;
+        let x_above = px[0] - rx - ex > m;
+        let x_quiet = x_below || (x_above && self.below != Some(true));
+        !(no_stick && u_inside && x_quiet)
+    }
+
     fn observe(&mut self, step: &StepView) {
         let lo = step.t_prev.max(self.a);
         let hi = step.t.min(self.b);
@@ -495,13 +514,21 @@ impl Accumulator {
         // stick fraction (midpoint rule on 8 panels), mean crossings on the panel ends
         const N: usize = 8;
         let w = (th_hi - th_lo) / N as f64;
-        let mut prev_th = th_lo;
-        let mut prev_vr = self.vb - horner(&pu, th_lo);
         let m = if self.elapsed > 0.0 {
             self.integral / self.elapsed
         } else {
             horner(&px, th_lo)
         };
+        if !self.panels_needed(&px, &pu, m) {
+            // nothing in the panel loop below can happen on this step; only the side of the
+            // mean is carried on (the same on every panel end)
+            self.below = Some(px[0] + abs_sum(&px) < m);
+            self.integral += h * (antiderivative(&px, th_hi) - antiderivative(&px, th_lo));
+            self.elapsed += hi - lo;
+            return;
+        }
+        let mut prev_th = th_lo;
+        let mut prev_vr = self.vb - horner(&pu, th_lo);
         for q in 0..N {
             let th_mid = th_lo + (q as f64 + 0.5) * w;
             let th_end = th_lo + (q + 1) as f64 * w;
@@ -591,6 +618,11 @@ impl Accumulator {
 
 /// `p(θ) = p0 + p1 θ + … + p4 θ⁴`.
 #[inline]
+/// `Σ_{k≥1} |a_k|`: a bound of `|p(θ) − a0|` on `θ ∈ [0, 1]`.
+fn abs_sum(p: &[f64; 5]) -> f64 {
+    p[1].abs() + p[2].abs() + p[3].abs() + p[4].abs()
+}
+
 fn horner(p: &[f64; 5], th: f64) -> f64 {
     (((p[4] * th + p[3]) * th + p[2]) * th + p[1]) * th + p[0]
 }
