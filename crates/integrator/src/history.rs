@@ -226,12 +226,32 @@ impl History {
         }
     }
 
-    /// `x(s)` for the components listed in `which` into `out`, the others set to zero
-    /// (before `t0` all components come from the initial function).
+    /// Component `j` of `x(s)`.
+    #[inline]
+    pub(crate) fn component(&mut self, s: f64, j: usize) -> f64 {
+        if s < self.t0 || self.len == 0 {
+            self.initial.eval(s, &mut self.scratch);
+            return self.scratch[j];
+        }
+        let d = self.d;
+        let i = self.locate(s);
+        let p = self.slot(i);
+        let theta = (s - self.starts[p]) / self.steps[p];
+        let c = &self.coefs[p * 5 * d..(p + 1) * 5 * d];
+        let t1 = 1.0 - theta;
+        let r = [c[j], c[d + j], c[2 * d + j], c[3 * d + j], c[4 * d + j]];
+        r[0] + theta * (r[1] + t1 * (r[2] + theta * (r[3] + t1 * r[4])))
+    }
+
+    /// `x_j(s)` for the components `j` listed in `which` into `out[j]`; the other entries of
+    /// `out` are left as they are (the integrator keeps them zero).
     #[inline]
     pub(crate) fn eval_components(&mut self, s: f64, which: &[usize], out: &mut [f64]) {
         if s < self.t0 || self.len == 0 {
-            self.initial.eval(s, out);
+            self.initial.eval(s, &mut self.scratch);
+            for &j in which {
+                out[j] = self.scratch[j];
+            }
             return;
         }
         let d = self.d;
@@ -239,9 +259,11 @@ impl History {
         let p = self.slot(i);
         let theta = (s - self.starts[p]) / self.steps[p];
         let c = &self.coefs[p * 5 * d..(p + 1) * 5 * d];
-        out.fill(0.0);
+        let t1 = 1.0 - theta;
         for &j in which {
-            out[j] = dense_value(c, d, j, theta);
+            // `dense_value` with the five coefficients fetched through one bounds check
+            let r = [c[j], c[d + j], c[2 * d + j], c[3 * d + j], c[4 * d + j]];
+            out[j] = r[0] + theta * (r[1] + t1 * (r[2] + theta * (r[3] + t1 * r[4])));
         }
     }
 

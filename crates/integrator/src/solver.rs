@@ -410,13 +410,19 @@ impl<S: DelaySystem> Integrator<S> {
         self.history.samples(self.t - back)
     }
 
+    /// The delayed states `x(s − τ_k)` into `xd`: only the components that enter delayed are
+    /// written, the others stay zero.
     #[inline]
     fn delayed_at(&mut self, s: f64) {
+        if let ([tau], [j]) = (&self.delays[..], &self.delayed_idx[..]) {
+            // one delay, one delayed component (LuGre: x(t − t1)): a single look-up
+            let (tau, j) = (*tau, *j);
+            self.xd[j] = self.history.component(s - tau, j);
+            return;
+        }
         let d = self.d;
-        for k in 0..self.delays.len() {
-            let tk = s - self.delays[k];
-            self.history
-                .eval_components(tk, &self.delayed_idx, &mut self.xd[k * d..(k + 1) * d]);
+        for (tau, xd) in self.delays.iter().zip(self.xd.chunks_exact_mut(d)) {
+            self.history.eval_components(s - tau, &self.delayed_idx, xd);
         }
     }
 
@@ -606,7 +612,61 @@ impl<S: DelaySystem> Integrator<S> {
     /// (= f(y1)) and the dense coefficients are set and `self.h` is the next step.
     /// `D` is the dimension when it is known at compile time, `0` otherwise.
     fn dopri_step<const D: usize>(&mut self, h: f64) -> Trial {
-        let d = if D == 0 { self.d } else { D };
+        if D == 0 {
+            self.dopri_stages(h);
+        } else {
+            self.dopri_stages_fixed::<D>(h);
+        }
+        self.dopri_finish::<D>(h)
+    }
+
+    /// The stages of a Dormand–Prince step in stack arrays of the compile-time dimension
+    /// `D ≥ 1` (no bounds checks, unrolled loops); the same arithmetic in the same order as
+    /// [`Self::dopri_stages`], whose results (`k`, `ytmp` = Y6, `y1`) it stores.
+    #[inline]
+    fn dopri_stages_fixed<const D: usize>(&mut self, h: f64) {
+        let t = self.t;
+        let mut k = [[0.0f64; D]; 7];
+        let mut y = [0.0f64; D];
+        let mut yt = [0.0f64; D];
+        y.copy_from_slice(&self.y[..D]);
+        k[0].copy_from_slice(&self.f[..D]);
+        let rows: [&[f64]; 5] = [&[DP_A21], &DP_A3, &DP_A4, &DP_A5, &DP_A6];
+        for (s, row) in rows.iter().enumerate() {
+            for i in 0..D {
+                let mut acc = 0.0;
+                for (j, a) in row.iter().enumerate() {
+                    acc += a * k[j][i];
+                }
+                yt[i] = y[i] + h * acc;
+            }
+            let ts = t + DP_C[s + 1] * h;
+            self.delayed_at(ts);
+            self.stats.rhs_evals += 1;
+            self.sys.rhs(ts, &yt, &self.xd, &mut k[s + 1]);
+        }
+        let mut y1 = [0.0f64; D];
+        for i in 0..D {
+            let mut acc = 0.0;
+            for j in 0..6 {
+                acc += DP_B[j] * k[j][i];
+            }
+            y1[i] = y[i] + h * acc;
+        }
+        self.delayed_at(t + h);
+        self.stats.rhs_evals += 1;
+        self.sys.rhs(t + h, &y1, &self.xd, &mut k[6]);
+        for (dst, src) in self.k.chunks_exact_mut(D).zip(&k) {
+            dst.copy_from_slice(src);
+        }
+        self.ytmp[..D].copy_from_slice(&yt);
+        self.y1[..D].copy_from_slice(&y1);
+    }
+
+    /// The stages of a Dormand–Prince step for any dimension: `k_1..k_7` into `k`, Y6 into
+    /// `ytmp`, the 5th-order solution into `y1`.
+    fn dopri_stages(&mut self, h: f64) {
+        let d = self.d;
         let t = self.t;
         self.k[..d].copy_from_slice(&self.f);
         let rows: [&[f64]; 5] = [&[DP_A21], &DP_A3, &DP_A4, &DP_A5, &DP_A6];
@@ -629,6 +689,13 @@ impl<S: DelaySystem> Integrator<S> {
             self.y1[i] = self.y[i] + h * acc;
         }
         self.eval_rhs(t + h, Vec2::Y1ToK(6));
+    }
+
+    /// Error estimate, step-size control, dense output and stiffness test of a Dormand–Prince
+    /// step whose stages are in `k`, `ytmp`, `y1`.
+    #[inline]
+    fn dopri_finish<const D: usize>(&mut self, h: f64) -> Trial {
+        let d = if D == 0 { self.d } else { D };
         let mut sum = 0.0;
         for i in 0..d {
             let mut acc = 0.0;
@@ -882,7 +949,9 @@ fn spectral_radius_estimate(d: usize, j: &[f64]) -> f64 {
 fn spectral_radius_in(d: usize, j: &[f64], v: &mut [f64], w: &mut [f64]) -> f64 {
     const M: usize = 16;
     v.fill(1.0 / (d as f64).sqrt());
-    let mut log_growth = 0.0;
+    // Π n_m is kept as a product, folded into the logarithm only when it leaves a safe range
+    // (one `ln` per estimate instead of eight)
+    let (mut log_growth, mut growth) = (0.0, 1.0f64);
     for m in 0..M {
         for i in 0..d {
             w[i] = (0..d).map(|k| j[i * d + k] * v[k]).sum();
@@ -895,13 +964,17 @@ fn spectral_radius_in(d: usize, j: &[f64], v: &mut [f64], w: &mut [f64]) -> f64 
             return f64::INFINITY;
         }
         if m >= M / 2 {
-            log_growth += n.ln();
+            growth *= n;
+            if !(1e-100..=1e100).contains(&growth) {
+                log_growth += growth.ln();
+                growth = 1.0;
+            }
         }
         for i in 0..d {
             v[i] = w[i] / n;
         }
     }
-    (log_growth / (M / 2) as f64).exp()
+    ((log_growth + growth.ln()) / (M / 2) as f64).exp()
 }
 
 #[cfg(test)]

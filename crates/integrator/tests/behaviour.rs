@@ -294,3 +294,56 @@ mod properties {
         }
     }
 }
+
+/// The steppers specialised for small dimensions (d ≤ 3, stack arrays) and the generic ones
+/// (any d) compute the same thing: a 3-dimensional DDE with a stiff-ish mode and the
+/// 6-dimensional system of two uncoupled copies of it (generic path) agree to within the
+/// tolerance, for every method.
+#[test]
+fn fixed_dimension_and_generic_steppers_agree() {
+    let a: [[f64; 3]; 3] = [[0.0, 1.0, 0.0], [-1.0, -0.1, 0.5], [0.3, 0.0, -50.0]];
+    let b: [[f64; 3]; 3] = [[0.0, 0.0, 0.0], [-0.5, 0.0, 0.0], [0.0, 0.2, 0.0]];
+    let block = |m: &[[f64; 3]; 3], copies: usize| {
+        let n = 3 * copies;
+        let rows: Vec<Vec<f64>> = (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| if i / 3 == j / 3 { m[i % 3][j % 3] } else { 0.0 })
+                    .collect()
+            })
+            .collect();
+        let refs: Vec<&[f64]> = rows.iter().map(|r| r.as_slice()).collect();
+        Matrix::from_rows(&refs)
+    };
+    let system =
+        |copies| LinearDde::new(block(&a, copies), vec![(0.75, block(&b, copies))]).unwrap();
+    let x0 = [1.0, 0.0, 0.5];
+    let tol = 1e-8;
+    for method in [Method::Explicit, Method::Rosenbrock, Method::Auto] {
+        let opts = Options {
+            rtol: tol,
+            atol: tol,
+            method,
+            ..Options::default()
+        };
+        let small = solve(
+            &Problem::new(system(1), 0.0, 20.0, InitialFunction::Constant(x0.to_vec())),
+            &opts,
+        );
+        let x0_big: Vec<f64> = x0.iter().chain(&x0).copied().collect();
+        let big = solve(
+            &Problem::new(system(2), 0.0, 20.0, InitialFunction::Constant(x0_big)),
+            &opts,
+        );
+        assert!(small.status.is_ok() && big.status.is_ok(), "{method:?}");
+        for copy in 0..2 {
+            for i in 0..3 {
+                let (s, g) = (small.y[i], big.y[3 * copy + i]);
+                assert!(
+                    (s - g).abs() <= 10.0 * tol * s.abs().max(1.0),
+                    "{method:?} component {i}: {s} vs {g}"
+                );
+            }
+        }
+    }
+}
