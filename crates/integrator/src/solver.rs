@@ -547,16 +547,14 @@ impl<S: DelaySystem> Integrator<S> {
                 };
                 break;
             }
-            // small dimensions get steppers with the dimension fixed at compile time
-            // (unrolled component loops); `0` is the generic one
+            // Rodas4 for small dimensions with the dimension fixed at compile time (unrolled
+            // LU and solves), `0` is the generic one. (Dormand–Prince specialised the same way,
+            // with stack arrays, was measured 15 % slower than the generic code: not done.)
             let trial = match (self.mode, self.d) {
                 (Method::Rosenbrock, 2) => self.rosenbrock_step::<2>(h),
                 (Method::Rosenbrock, 3) => self.rosenbrock_step::<3>(h),
                 (Method::Rosenbrock, _) => self.rosenbrock_step::<0>(h),
-                (_, 1) => self.dopri_step::<1>(h),
-                (_, 2) => self.dopri_step::<2>(h),
-                (_, 3) => self.dopri_step::<3>(h),
-                _ => self.dopri_step::<0>(h),
+                _ => self.dopri_step(h),
             };
             match trial {
                 Trial::Accepted => {
@@ -610,57 +608,9 @@ impl<S: DelaySystem> Integrator<S> {
 
     /// One Dormand–Prince trial step of size `h` from `(t, y)`; on acceptance `y1`, `k[6]`
     /// (= f(y1)) and the dense coefficients are set and `self.h` is the next step.
-    /// `D` is the dimension when it is known at compile time, `0` otherwise.
-    fn dopri_step<const D: usize>(&mut self, h: f64) -> Trial {
-        if D == 0 {
-            self.dopri_stages(h);
-        } else {
-            self.dopri_stages_fixed::<D>(h);
-        }
-        self.dopri_finish::<D>(h)
-    }
-
-    /// The stages of a Dormand–Prince step in stack arrays of the compile-time dimension
-    /// `D ≥ 1` (no bounds checks, unrolled loops); the same arithmetic in the same order as
-    /// [`Self::dopri_stages`], whose results (`k`, `ytmp` = Y6, `y1`) it stores.
-    #[inline]
-    fn dopri_stages_fixed<const D: usize>(&mut self, h: f64) {
-        let t = self.t;
-        let mut k = [[0.0f64; D]; 7];
-        let mut y = [0.0f64; D];
-        let mut yt = [0.0f64; D];
-        y.copy_from_slice(&self.y[..D]);
-        k[0].copy_from_slice(&self.f[..D]);
-        let rows: [&[f64]; 5] = [&[DP_A21], &DP_A3, &DP_A4, &DP_A5, &DP_A6];
-        for (s, row) in rows.iter().enumerate() {
-            for i in 0..D {
-                let mut acc = 0.0;
-                for (j, a) in row.iter().enumerate() {
-                    acc += a * k[j][i];
-                }
-                yt[i] = y[i] + h * acc;
-            }
-            let ts = t + DP_C[s + 1] * h;
-            self.delayed_at(ts);
-            self.stats.rhs_evals += 1;
-            self.sys.rhs(ts, &yt, &self.xd, &mut k[s + 1]);
-        }
-        let mut y1 = [0.0f64; D];
-        for i in 0..D {
-            let mut acc = 0.0;
-            for j in 0..6 {
-                acc += DP_B[j] * k[j][i];
-            }
-            y1[i] = y[i] + h * acc;
-        }
-        self.delayed_at(t + h);
-        self.stats.rhs_evals += 1;
-        self.sys.rhs(t + h, &y1, &self.xd, &mut k[6]);
-        for (dst, src) in self.k.chunks_exact_mut(D).zip(&k) {
-            dst.copy_from_slice(src);
-        }
-        self.ytmp[..D].copy_from_slice(&yt);
-        self.y1[..D].copy_from_slice(&y1);
+    fn dopri_step(&mut self, h: f64) -> Trial {
+        self.dopri_stages(h);
+        self.dopri_finish(h)
     }
 
     /// The stages of a Dormand–Prince step for any dimension: `k_1..k_7` into `k`, Y6 into
@@ -694,8 +644,8 @@ impl<S: DelaySystem> Integrator<S> {
     /// Error estimate, step-size control, dense output and stiffness test of a Dormand–Prince
     /// step whose stages are in `k`, `ytmp`, `y1`.
     #[inline]
-    fn dopri_finish<const D: usize>(&mut self, h: f64) -> Trial {
-        let d = if D == 0 { self.d } else { D };
+    fn dopri_finish(&mut self, h: f64) -> Trial {
+        let d = self.d;
         let mut sum = 0.0;
         for i in 0..d {
             let mut acc = 0.0;
@@ -775,7 +725,8 @@ impl<S: DelaySystem> Integrator<S> {
     }
 
     /// One Rodas4 trial step; same contract as [`Self::dopri_step`] (`f` is refreshed by the
-    /// caller after acceptance). `D` as in [`Self::dopri_step`].
+    /// caller after acceptance). `D` is the dimension when it is known at compile time, `0`
+    /// otherwise.
     fn rosenbrock_step<const D: usize>(&mut self, h: f64) -> Trial {
         let d = if D == 0 { self.d } else { D };
         let t = self.t;
