@@ -549,7 +549,7 @@ impl<S: DelaySystem> Integrator<S> {
             }
             // Rodas4 for small dimensions with the dimension fixed at compile time (unrolled
             // LU and solves), `0` is the generic one. (Dormand–Prince specialised the same way,
-            // with stack arrays, was measured 15 % slower than the generic code: not done.)
+            // with stack arrays, was measured 17 % slower than the generic code: not done.)
             let trial = match (self.mode, self.d) {
                 (Method::Rosenbrock, 2) => self.rosenbrock_step::<2>(h),
                 (Method::Rosenbrock, 3) => self.rosenbrock_step::<3>(h),
