@@ -295,10 +295,10 @@ mod properties {
     }
 }
 
-/// The steppers specialised for small dimensions (d ≤ 3, stack arrays) and the generic ones
-/// (any d) compute the same thing: a 3-dimensional DDE with a stiff-ish mode and the
-/// 6-dimensional system of two uncoupled copies of it (generic path) agree to within the
-/// tolerance, for every method.
+/// The code specialised for small dimensions (Rodas4 with d fixed at compile time for d ≤ 3)
+/// and the generic code (any d) compute the same thing: a 3-dimensional DDE with a stiff-ish
+/// mode and the 6-dimensional system of two uncoupled copies of it (generic path) agree to
+/// within the tolerance, for every method.
 #[test]
 fn fixed_dimension_and_generic_steppers_agree() {
     let a: [[f64; 3]; 3] = [[0.0, 1.0, 0.0], [-1.0, -0.1, 0.5], [0.3, 0.0, -50.0]];
