@@ -209,9 +209,9 @@ impl History {
         i
     }
 
-    /// `x(s)` for the components in `mask` (`None` for all) into `out`.
+    /// `x(s)` into `out`.
     #[inline]
-    pub(crate) fn eval(&mut self, s: f64, mask: Option<&[bool]>, out: &mut [f64]) {
+    pub(crate) fn eval(&mut self, s: f64, out: &mut [f64]) {
         if s < self.t0 || self.len == 0 {
             self.initial.eval(s, out);
             return;
@@ -221,12 +221,49 @@ impl History {
         let p = self.slot(i);
         let theta = (s - self.starts[p]) / self.steps[p];
         let c = &self.coefs[p * 5 * d..(p + 1) * 5 * d];
-        for j in 0..d {
-            if mask.is_some_and(|m| !m[j]) {
-                out[j] = 0.0;
-                continue;
+        for (j, o) in out.iter_mut().enumerate().take(d) {
+            *o = dense_value(c, d, j, theta);
+        }
+    }
+
+    /// Component `j` of `x(s)`.
+    #[inline]
+    pub(crate) fn component(&mut self, s: f64, j: usize) -> f64 {
+        if s < self.t0 || self.len == 0 {
+            self.initial.eval(s, &mut self.scratch);
+            return self.scratch[j];
+        }
+        let d = self.d;
+        let i = self.locate(s);
+        let p = self.slot(i);
+        let theta = (s - self.starts[p]) / self.steps[p];
+        let c = &self.coefs[p * 5 * d..(p + 1) * 5 * d];
+        let t1 = 1.0 - theta;
+        let r = [c[j], c[d + j], c[2 * d + j], c[3 * d + j], c[4 * d + j]];
+        r[0] + theta * (r[1] + t1 * (r[2] + theta * (r[3] + t1 * r[4])))
+    }
+
+    /// `x_j(s)` for the components `j` listed in `which` into `out[j]`; the other entries of
+    /// `out` are left as they are (the integrator keeps them zero).
+    #[inline]
+    pub(crate) fn eval_components(&mut self, s: f64, which: &[usize], out: &mut [f64]) {
+        if s < self.t0 || self.len == 0 {
+            self.initial.eval(s, &mut self.scratch);
+            for &j in which {
+                out[j] = self.scratch[j];
             }
-            out[j] = dense_value(c, d, j, theta);
+            return;
+        }
+        let d = self.d;
+        let i = self.locate(s);
+        let p = self.slot(i);
+        let theta = (s - self.starts[p]) / self.steps[p];
+        let c = &self.coefs[p * 5 * d..(p + 1) * 5 * d];
+        let t1 = 1.0 - theta;
+        for &j in which {
+            // `dense_value` with the five coefficients fetched through one bounds check
+            let r = [c[j], c[d + j], c[2 * d + j], c[3 * d + j], c[4 * d + j]];
+            out[j] = r[0] + theta * (r[1] + t1 * (r[2] + theta * (r[3] + t1 * r[4])));
         }
     }
 
@@ -290,7 +327,7 @@ mod tests {
             if k % 997 == 0 && t > 2.0 {
                 let mut out = [0.0];
                 for s in [t - 0.999, t - 0.5, t + 0.5 * dt, t - 0.25] {
-                    h.eval(s, None, &mut out);
+                    h.eval(s, &mut out);
                     assert!((out[0] - s).abs() < 1e-12, "{s}: {}", out[0]);
                 }
             }
