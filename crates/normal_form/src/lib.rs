@@ -1,0 +1,57 @@
+//! # normal_form — the first Lyapunov coefficient at Hopf points of DDEs with discrete delays
+//!
+//! For `x'(t) = f(x(t), x(t − τ_1), …, x(t − τ_K))` with an equilibrium `x*` whose
+//! characteristic matrix `Δ(λ) = λI − A_0 − Σ_k A_k e^{−λτ_k}` has a simple root `λ = iω`,
+//! [`first_lyapunov`] computes the critical normal-form coefficient `c1` of
+//! `z' = iω z + c1 z|z|² + O(|z|⁴)` on the centre manifold and `l1 = Re(c1)/ω`, by the
+//! characteristic-matrix formulation of the normal-form reduction (Janssens, "On the Hopf
+//! bifurcation in DDEs", thesis, Utrecht 2010; the DDE version of Kuznetsov's formulas, as in
+//! DDE-BIFTOOL's `nmfm_hopf`):
+//!
+//! ```text
+//! Δ(iω) q = 0,   p Δ(iω) = 0,   |q|₂ = 1,   p Δ'(iω) q = 1,
+//! h20 = Δ(2iω)⁻¹ B(φ, φ),       h11 = Δ(0)⁻¹ B(φ, φ̄),
+//! c1  = ½ p [ C(φ, φ, φ̄) + B(φ̄, h20 e^{2iω·}) + 2 B(φ, h11) ],   l1 = Re(c1)/ω,
+//! ```
+//!
+//! where `B`, `C` are the second and third derivatives of `f` at the equilibrium acting on
+//! *stacked* vectors: an exponential `v e^{λθ}` enters as `(v, v e^{−λτ_1}, …, v e^{−λτ_K})`,
+//! and `φ(θ) = q e^{iωθ}`. `l1 < 0`: supercritical (stable small cycles), `l1 > 0`:
+//! subcritical. The sign of `l1` does not depend on how `q` is scaled; its size does (by
+//! `|q|²`), which is why the normalisation `|q|₂ = 1` is part of the definition.
+//!
+//! The derivatives come from the [`DdeDerivatives`] trait. Implement it analytically, or write
+//! the right-hand side once, generic over [`Scalar`], and wrap it in [`AutoDiff`]: it then
+//! evaluates `f` on [`HyperDual`] numbers (three nilpotent directions), which gives the first,
+//! second and third directional derivatives exactly (to rounding), not by differences.
+//!
+//! ```
+//! use normal_form::{AutoDiff, GenericRhs, Options, Scalar, first_lyapunov};
+//! // Hutchinson's (Wright's) equation x' = −α x(t − 1)(1 + x) at α = π/2, ω = π/2.
+//! struct Hutchinson { alpha: f64, tau: [f64; 1] }
+//! impl GenericRhs for Hutchinson {
+//!     fn dim(&self) -> usize { 1 }
+//!     fn delays(&self) -> &[f64] { &self.tau }
+//!     fn rhs_generic<T: Scalar>(&self, x: &[T], xd: &[T], dx: &mut [T]) {
+//!         dx[0] = -(xd[0] * (x[0] + 1.0)) * self.alpha;
+//!     }
+//! }
+//! let h = std::f64::consts::FRAC_PI_2;
+//! let sys = AutoDiff(Hutchinson { alpha: h, tau: [1.0] });
+//! let nf = first_lyapunov(&sys, &[0.0], h, &Options::default()).unwrap();
+//! let pi = std::f64::consts::PI;
+//! let exact = -2.0 * (3.0 * pi - 2.0) / (5.0 * (4.0 + pi * pi));
+//! assert!((nf.l1 - exact).abs() < 1e-12);
+//! ```
+#![warn(missing_docs)]
+
+mod ad;
+mod hopf;
+mod linalg;
+
+pub use ad::{AutoDiff, GenericRhs, HyperDual, Scalar};
+pub use hopf::{
+    DdeDerivatives, HopfNormalForm, NormalFormError, Options, complex_second, complex_third,
+    first_lyapunov, first_lyapunov_with_vector,
+};
+pub use num_complex::Complex64;
