@@ -34,9 +34,11 @@
 #![warn(missing_docs)]
 
 pub mod charts;
+pub mod criticality;
 pub mod friction;
 pub mod hopf;
 pub mod linearization;
+pub mod lugre_ad;
 mod params;
 pub mod simulation;
 mod system;
