@@ -12,7 +12,9 @@ fn main() {
     let copts = CriticalityOptions::default();
     let base = Params::paper();
     println!("t1 = {}, other parameters Params::paper()", base.t1);
-    println!("kc1, vb_crit, omega, l1, c1, l1_scale, criticality, Re dλ/dvb");
+    println!(
+        "kc1, vb_crit, omega, l1, c1, l1_scale, criticality, Re dλ/dvb, |q_x|, A_x/sqrt|vb-vb_c|"
+    );
     let mut ks: Vec<f64> = (0..=24).map(|i| 0.5 * i as f64).collect();
     ks.extend([1.0, 9.0]);
     ks.sort_by(f64::total_cmp);
@@ -21,23 +23,46 @@ fn main() {
         let p = Params { kc1: k, ..base };
         match upper_hopf_criticality(&p, &opts, &copts) {
             Ok(h) => println!(
-                "{k:5.2}, {:.10}, {:.10}, {:+.10e}, {:.6e}, {:.3e}, {}, {:+.6e}",
+                "{k:5.2}, {:.10}, {:.10}, {:+.10e}, {:.6e}, {:.3e}, {}, {:+.6e}, {:.6}, {:.6}",
                 h.vb_crit,
                 h.omega,
                 h.l1,
                 h.c1,
                 h.l1_scale,
                 h.criticality.as_str(),
-                h.root_speed.re
+                h.root_speed.re,
+                h.q_position,
+                2.0 * h.q_position * (h.root_speed.re / h.c1.re).abs().sqrt()
             ),
             Err(e) => println!("{k:5.2}: {e}"),
         }
     }
-    match supercritical_gain(&base, 12.0, &opts) {
-        Ok(g) => println!(
-            "kc1* = {:.10} (vb = {:.10}, omega = {:.10}), l1 bracket {:?}",
-            g.kc1, g.location.vb, g.location.omega, g.l1_bracket
-        ),
-        Err(e) => println!("kc1*: {e}"),
+    for t1 in [0.75, 1.0, 0.5, 1.5] {
+        let b = Params { t1, ..base };
+        match supercritical_gain(&b, 12.0, &opts) {
+            Ok(g) => println!(
+                "t1 = {t1}: kc1* = {:.10} (vb = {:.10}, omega = {:.10}), l1 bracket {:?}",
+                g.kc1, g.location.vb, g.location.omega, g.l1_bracket
+            ),
+            Err(e) => println!("t1 = {t1}: kc1*: {e}"),
+        }
+    }
+    // the paper's Fig. 4: kc1 = 1 (subcritical) and kc1 = 7 (supercritical) at t1 = 1
+    for k in [1.0, 7.0] {
+        let p = Params {
+            kc1: k,
+            t1: 1.0,
+            ..base
+        };
+        match upper_hopf_criticality(&p, &opts, &copts) {
+            Ok(h) => println!(
+                "t1 = 1, kc1 = {k}: vb_crit {:.10}, omega {:.10}, l1 {:+.6e}, {}",
+                h.vb_crit,
+                h.omega,
+                h.l1,
+                h.criticality.as_str()
+            ),
+            Err(e) => println!("t1 = 1, kc1 = {k}: {e}"),
+        }
     }
 }
