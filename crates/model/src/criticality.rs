@@ -936,4 +936,55 @@ mod tests {
             assert!((3.0..5.0).contains(&ratio), "not O(dv): {rels:?}");
         }
     }
+
+    #[test]
+    fn subcritical_point_is_bistable_around_the_predicted_unstable_cycle() {
+        // kc1 = 0 (l1 > 0): just above vb_c the equilibrium is stable and coexists with a large
+        // (stick-slip) oscillation; the threshold is the unstable cycle of amplitude
+        // 2|q_x| sqrt(−Re λ' (vb − vb_c)/Re c1). Start below and above it (0.8× and 1.25×; at
+        // this distance 0.9× and 1.1× still separate): the first decays to the equilibrium,
+        // the second escapes to the large oscillation (≈ 20× larger) — hysteresis in vb.
+        let h0 = upper(0.0, 0.75);
+        let vb = h0.vb_crit + 1e-3;
+        let p = Params {
+            vb,
+            ..paper(0.0, 0.75)
+        };
+        let a_u = h0.predicted_amplitude(vb).unwrap();
+        let nf = first_lyapunov(
+            &Params {
+                vb: h0.vb_crit,
+                ..p
+            },
+            h0.omega,
+        )
+        .unwrap();
+        let h = 0.75 / 300.0; // the stick-slip cycle reaches |vr| ≈ 0.4: stiff for larger h
+        let mut finals = Vec::new();
+        for factor in [0.8, 1.25] {
+            let z0 = factor * a_u / (2.0 * nf.q[0].norm());
+            let xs = rk4_positions(
+                &LuGre::new(p).unwrap(),
+                &eigen_history(&p, &nf, z0),
+                h,
+                600_000,
+            );
+            let env = envelope(&xs, h);
+            let last = env
+                .iter()
+                .filter(|(t, _)| *t > 1400.0)
+                .fold(f64::INFINITY, |m, e| m.min(e.1));
+            let first = env.iter().find(|(t, _)| *t > 20.0).unwrap().1;
+            finals.push((first, last));
+        }
+        let (small, large) = (finals[0], finals[1]);
+        assert!(
+            small.1 < 0.5 * small.0,
+            "below the threshold it must decay: {small:?}"
+        );
+        assert!(
+            large.1 > 3.0 * a_u,
+            "above it must escape to a large cycle: {large:?}, a_u {a_u}"
+        );
+    }
 }
