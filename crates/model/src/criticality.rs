@@ -10,7 +10,19 @@
 //!
 //! The seed paper infers criticality from bifurcation diagrams: the uncontrolled system and
 //! `kc1 = 1` subcritical, supercritical "from kc1 ≈ 8" at `t1 = 0.75`. [`supercritical_gain`]
-//! finds that gain by root-finding on `l1` along the upper Hopf point.
+//! finds that gain by root-finding on `l1` along the upper Hopf point: `kc1* = 7.4029` at
+//! `t1 = 0.75` (between the paper's sampled gains 7 and 8), `6.7202` at `t1 = 1`
+//! (`docs/perf/criticality.md`).
+//!
+//! ```
+//! use model::Params;
+//! use model::criticality::{upper_hopf_criticality, CriticalityOptions, UpperHopfOptions};
+//! let p = Params { kc1: 9.0, t1: 0.75, ..Params::paper() };
+//! let h = upper_hopf_criticality(&p, &UpperHopfOptions::default(), &CriticalityOptions::default())
+//!     .unwrap();
+//! assert_eq!(h.criticality.as_str(), "supercritical");
+//! assert_eq!(h.branch.as_str(), "upper");
+//! ```
 
 use crate::charts::{ChartError, CriticalVelocityOptions, Crossing, critical_velocities};
 use crate::linearization::Linearization;
@@ -986,5 +998,42 @@ mod tests {
             large.1 > 3.0 * a_u,
             "above it must escape to a large cycle: {large:?}, a_u {a_u}"
         );
+    }
+
+    #[test]
+    fn rows_along_vb_agree_with_the_continued_upper_point() {
+        // Needs `charts::critical_velocities` (issue of the stability branch). While it is a
+        // skeleton the chart error must come through as a value; once it is implemented, the
+        // upper row must be the point found by continuation, with the same l1.
+        let p = paper(9.0, 0.75);
+        let cv = CriticalVelocityOptions {
+            vb_min: 0.02,
+            vb_max: 0.5,
+            ..CriticalVelocityOptions::default()
+        };
+        match criticality_along_vb(&p, &cv, &CriticalityOptions::default()) {
+            Err(CriticalityError::Chart(ChartError::NotImplemented(_))) => {}
+            Err(e) => panic!("{e}"),
+            Ok(rows) => {
+                let want = upper(9.0, 0.75);
+                let up = rows
+                    .iter()
+                    .filter(|r| r.branch == Branch::Upper)
+                    .max_by(|a, b| a.vb_crit.total_cmp(&b.vb_crit))
+                    .expect("an upper Hopf point at kc1 = 9, t1 = 0.75");
+                assert!(
+                    (up.vb_crit - want.vb_crit).abs() <= 1e-8 * want.vb_crit,
+                    "{up:?}"
+                );
+                assert!(
+                    (up.l1 - want.l1).abs() <= 1e-5 * want.l1_scale,
+                    "{up:?} vs {want:?}"
+                );
+                assert_eq!(up.criticality, Criticality::Supercritical);
+                for r in &rows {
+                    assert!(r.vb_crit >= cv.vb_min && r.vb_crit <= cv.vb_max);
+                }
+            }
+        }
     }
 }
