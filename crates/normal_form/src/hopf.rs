@@ -876,4 +876,51 @@ mod tests {
             "{e}"
         );
     }
+
+    /// The ODE `x' = f(x, x)` obtained from a stacked polynomial system by setting every
+    /// delayed state equal to the current one (stacked index `j` ↦ `j mod d`).
+    fn fold_delays(p: &Poly) -> Poly {
+        let (d, n) = (p.d, p.n());
+        let mut o = Poly::new(d, vec![]);
+        for i in 0..d {
+            for j in 0..n {
+                o.a[i * d + j % d] += p.a[i * n + j];
+                for k in 0..n {
+                    o.b[(i * d + j % d) * d + k % d] += p.b[(i * n + j) * n + k];
+                    for l in 0..n {
+                        o.c[((i * d + j % d) * d + k % d) * d + l % d] +=
+                            p.c[((i * n + j) * n + k) * n + l];
+                    }
+                }
+            }
+        }
+        o
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(32))]
+        #[test]
+        fn zero_delay_limit_is_the_ode_coefficient(
+            w in 0.3..3.0f64,
+            v in proptest::collection::vec(-1.5..1.5f64, 40),
+        ) {
+            // the random DDE keeps its Hopf point iω for every τ (A_0(τ) is solved for); as
+            // τ → 0 it tends to the ODE x' = f(x, x), and c1 must converge at O(τ)
+            let opts = Options::default();
+            let Some(ode) = random_dde(w, 1e-300, &v) else { return Ok(()) };
+            let ode = AutoDiff(fold_delays(&ode.0));
+            let Ok(c0) = first_lyapunov(&ode, &[0.0, 0.0], w, &opts) else { return Ok(()) };
+            let mut errs = Vec::new();
+            for tau in [1e-4, 1e-5, 1e-6] {
+                let sys = random_dde(w, tau, &v).unwrap();
+                let nf = first_lyapunov(&sys, &[0.0, 0.0], w, &opts).unwrap();
+                errs.push((nf.c1 - c0.c1).norm() / (c0.l1_scale() * w));
+            }
+            // first order: ten times closer per decade of τ (unless already at rounding level)
+            for k in 1..3 {
+                prop_assert!(errs[k] <= 1e-9 || (5.0..20.0).contains(&(errs[k - 1] / errs[k])),
+                    "{errs:?}");
+            }
+        }
+    }
 }
