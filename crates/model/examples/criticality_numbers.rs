@@ -37,7 +37,9 @@ fn main() {
             Err(e) => println!("{k:5.2}: {e}"),
         }
     }
-    for t1 in [0.75, 1.0, 0.5, 1.5] {
+    for t1 in [
+        0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 2.25, 2.5, 2.75, 3.0,
+    ] {
         let b = Params { t1, ..base };
         match supercritical_gain(&b, 12.0, &opts) {
             Ok(g) => println!(
@@ -46,6 +48,19 @@ fn main() {
             ),
             Err(e) => println!("t1 = {t1}: kc1*: {e}"),
         }
+    }
+    // where no kc1* was found: l1 along the gain
+    for t1 in [0.25, 1.25, 1.5, 1.75, 2.0] {
+        let row: Vec<String> = [0.0, 2.0, 4.0, 6.0, 8.0, 10.0, 12.0]
+            .iter()
+            .map(
+                |&k| match upper_hopf_criticality(&Params { kc1: k, t1, ..base }, &opts, &copts) {
+                    Ok(h) => format!("kc1 {k}: vb {:.4} l1 {:+.3e}", h.vb_crit, h.l1),
+                    Err(_) => format!("kc1 {k}: -"),
+                },
+            )
+            .collect();
+        println!("t1 = {t1}: {}", row.join("; "));
     }
     // the paper's Fig. 4: kc1 = 1 (subcritical) and kc1 = 7 (supercritical) at t1 = 1
     for k in [1.0, 7.0] {
