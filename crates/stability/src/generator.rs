@@ -65,6 +65,8 @@ pub(crate) struct GeneratorScratch {
     diff: Vec<f64>,
     interp: Vec<f64>,
     comps: Vec<usize>,
+    /// `N` of the nodes and differentiation matrix held in `nodes`, `diff` (0: none yet).
+    cached_n: usize,
 }
 
 /// Component `c` enters some delayed term (as [`LinearDde::delayed_mask`], without allocating).
@@ -114,8 +116,11 @@ impl GeneratorScratch {
         self.nodes.resize(m1, 0.0);
         self.diff.resize(m1 * m1, 0.0);
         self.interp.resize(m1, 0.0);
-        nodes_into(n, &mut self.nodes);
-        differentiation_into(n, &mut self.diff);
+        if self.cached_n != n {
+            nodes_into(n, &mut self.nodes);
+            differentiation_into(n, &mut self.diff);
+            self.cached_n = n;
+        }
         let tau = dde.tau_max();
         // history column of (component slot q, node j ≥ 1)
         let col = |q: usize, j: usize| d + q * n + (j - 1);

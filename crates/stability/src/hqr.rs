@@ -40,13 +40,18 @@ fn balance(n: usize, a: &mut [f64]) {
         done = true;
         sweeps += 1;
         for i in 1..=n {
-            let (mut r, mut c) = (0.0, 0.0);
-            for j in 1..=n {
-                if j != i {
-                    c += at!(a, n, j, i).abs();
-                    r += at!(a, n, i, j).abs();
-                }
-            }
+            let r: f64 = a[(i - 1) * n..i * n]
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != i - 1)
+                .map(|(_, v)| v.abs())
+                .sum();
+            let mut c: f64 = a
+                .chunks_exact(n)
+                .enumerate()
+                .filter(|&(j, _)| j != i - 1)
+                .map(|(_, row)| row[i - 1].abs())
+                .sum();
             if c != 0.0 && r != 0.0 {
                 let mut g = r / RADIX;
                 let mut f = 1.0;
@@ -63,11 +68,11 @@ fn balance(n: usize, a: &mut [f64]) {
                 if (c + r) / f < 0.95 * s {
                     done = false;
                     let g = 1.0 / f;
-                    for j in 1..=n {
-                        at!(a, n, i, j) *= g;
+                    for v in &mut a[(i - 1) * n..i * n] {
+                        *v *= g;
                     }
-                    for j in 1..=n {
-                        at!(a, n, j, i) *= f;
+                    for row in a.chunks_exact_mut(n) {
+                        row[i - 1] *= f;
                     }
                 }
             }
@@ -99,13 +104,17 @@ fn hessenberg(n: usize, a: &mut [f64]) {
                 if y != 0.0 {
                     y /= x;
                     at!(a, n, i, m - 1) = 0.0;
-                    for j in m..=n {
-                        let amj = at!(a, n, m, j);
-                        at!(a, n, i, j) -= y * amj;
+                    // row i -= y row m (columns m..=n), rows m < i (1-based)
+                    let (head, tail) = a.split_at_mut((i - 1) * n);
+                    let rm = &head[(m - 1) * n + (m - 1)..m * n];
+                    let ri = &mut tail[m - 1..n];
+                    for (t, &s) in ri.iter_mut().zip(rm) {
+                        *t -= y * s;
                     }
-                    for j in 1..=n {
-                        let aji = at!(a, n, j, i);
-                        at!(a, n, j, m) += y * aji;
+                    // column m += y column i
+                    for row in a.chunks_exact_mut(n) {
+                        let aji = row[i - 1];
+                        row[m - 1] += y * aji;
                     }
                 }
             }
@@ -256,24 +265,44 @@ fn hqr(n: usize, a: &mut [f64], wr: &mut [f64], wi: &mut [f64]) -> Result<(), ()
                             z = r / s;
                             q /= p;
                             r /= p;
-                            for j in k..=nn {
-                                p = at!(a, n, k, j) + q * at!(a, n, k + 1, j);
-                                if k != nn - 1 {
-                                    p += r * at!(a, n, k + 2, j);
-                                    at!(a, n, k + 2, j) -= p * z;
+                            // rows k, k+1 (, k+2), columns k..=nn (1-based)
+                            let (head, tail) = a.split_at_mut(k * n);
+                            let r0 = &mut head[(k - 1) * n + (k - 1)..(k - 1) * n + nn];
+                            let (r1, r2) = tail.split_at_mut(n.min(tail.len()));
+                            let r1 = &mut r1[k - 1..nn];
+                            if k != nn - 1 {
+                                let r2 = &mut r2[k - 1..nn];
+                                for ((a0, a1), a2) in r0.iter_mut().zip(r1).zip(r2) {
+                                    let p = *a0 + q * *a1 + r * *a2;
+                                    *a2 -= p * z;
+                                    *a1 -= p * y;
+                                    *a0 -= p * x;
                                 }
-                                at!(a, n, k + 1, j) -= p * y;
-                                at!(a, n, k, j) -= p * x;
+                            } else {
+                                for (a0, a1) in r0.iter_mut().zip(r1) {
+                                    let p = *a0 + q * *a1;
+                                    *a1 -= p * y;
+                                    *a0 -= p * x;
+                                }
                             }
+                            // columns k, k+1 (, k+2), rows l..=min(nn, k+3)
                             let mmin = if nn < k + 3 { nn } else { k + 3 };
-                            for i in l..=mmin {
-                                p = x * at!(a, n, i, k) + y * at!(a, n, i, k + 1);
-                                if k != nn - 1 {
-                                    p += z * at!(a, n, i, k + 2);
-                                    at!(a, n, i, k + 2) -= p * r;
+                            let rows = a[(l - 1) * n..mmin * n].chunks_exact_mut(n);
+                            if k != nn - 1 {
+                                for row in rows {
+                                    let c = &mut row[k - 1..k + 2];
+                                    let p = x * c[0] + y * c[1] + z * c[2];
+                                    c[2] -= p * r;
+                                    c[1] -= p * q;
+                                    c[0] -= p;
                                 }
-                                at!(a, n, i, k + 1) -= p * q;
-                                at!(a, n, i, k) -= p;
+                            } else {
+                                for row in rows {
+                                    let c = &mut row[k - 1..k + 1];
+                                    let p = x * c[0] + y * c[1];
+                                    c[1] -= p * q;
+                                    c[0] -= p;
+                                }
                             }
                         }
                         k += 1;
