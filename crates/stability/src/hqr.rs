@@ -212,9 +212,10 @@ fn hqr(n: usize, a: &mut [f64], wr: &mut [f64], wi: &mut [f64]) -> Result<(), ()
                         q = at!(a, n, m + 1, m + 1) - z - r - s;
                         r = at!(a, n, m + 2, m + 1);
                         s = p.abs() + q.abs() + r.abs();
-                        p /= s;
-                        q /= s;
-                        r /= s;
+                        let inv = 1.0 / s;
+                        p *= inv;
+                        q *= inv;
+                        r *= inv;
                         if m == l {
                             break;
                         }
@@ -245,9 +246,10 @@ fn hqr(n: usize, a: &mut [f64], wr: &mut [f64], wi: &mut [f64]) -> Result<(), ()
                             }
                             x = p.abs() + q.abs() + r.abs();
                             if x != 0.0 {
-                                p /= x;
-                                q /= x;
-                                r /= x;
+                                let inv = 1.0 / x;
+                                p *= inv;
+                                q *= inv;
+                                r *= inv;
                             }
                         }
                         s = sign((p * p + q * q + r * r).sqrt(), p);
@@ -260,11 +262,13 @@ fn hqr(n: usize, a: &mut [f64], wr: &mut [f64], wi: &mut [f64]) -> Result<(), ()
                                 at!(a, n, k, k - 1) = -s * x;
                             }
                             p += s;
-                            x = p / s;
-                            y = q / s;
-                            z = r / s;
-                            q /= p;
-                            r /= p;
+                            let inv_s = 1.0 / s;
+                            x = p * inv_s;
+                            y = q * inv_s;
+                            z = r * inv_s;
+                            let inv_p = 1.0 / p;
+                            q *= inv_p;
+                            r *= inv_p;
                             // rows k, k+1 (, k+2), columns k..=nn (1-based)
                             let (head, tail) = a.split_at_mut(k * n);
                             let r0 = &mut head[(k - 1) * n + (k - 1)..(k - 1) * n + nn];
