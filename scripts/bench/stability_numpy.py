@@ -110,10 +110,19 @@ def main():
                 t = time.perf_counter()
                 np.linalg.eigvals(M)
                 ts_eig.append(time.perf_counter() - t)
+            # load-robust: best mean over batches of 20 calls (a batch is shorter than a
+            # scheduler slice, so the best one ran undisturbed)
+            best = float("inf")
+            for _ in range(100):
+                t = time.perf_counter()
+                for _ in range(20):
+                    rightmost(generator(L, R, t1, n_eq))
+                best = min(best, (time.perf_counter() - t) / 20)
             print(f"t1 = {t1}: equal-accuracy N = {n_eq} (dim {3 * (n_eq + 1)}), "
                   f"rightmost {ref[0]:.12f}; median per point (build + eigvals) "
                   f"{statistics.median(ts) * 1e6:.1f} us, eigvals alone "
-                  f"{statistics.median(ts_eig) * 1e6:.1f} us")
+                  f"{statistics.median(ts_eig) * 1e6:.1f} us; best batch mean "
+                  f"{best * 1e6:.1f} us")
 
 
 if __name__ == "__main__":

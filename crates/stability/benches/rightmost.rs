@@ -15,6 +15,7 @@ use stability::{
     rightmost_roots_with,
 };
 use std::hint::black_box;
+use std::time::Instant;
 
 /// The LuGre linear DDE at the paper's parameters with gain `kc1` and delay `t1`.
 fn paper_dde(kc1: f64, t1: f64) -> LinearDde {
@@ -64,6 +65,14 @@ fn bench(c: &mut Criterion) {
                 },
             ),
             (
+                "adaptive_reduced_1root_min4",
+                Options {
+                    roots: 1,
+                    min_nodes: 4,
+                    ..Options::default()
+                },
+            ),
+            (
                 "adaptive_reduced_faer",
                 Options {
                     eigensolver: Eigensolver::Faer,
@@ -88,6 +97,19 @@ fn bench(c: &mut Criterion) {
                 sp.spurious,
                 sp.roots.iter().map(|r| r.value).collect::<Vec<_>>()
             );
+            // load-robust second opinion: best mean over batches of 50 calls (a batch is far
+            // shorter than a scheduler slice, so the best one ran undisturbed)
+            let best = (0..300)
+                .map(|_| {
+                    let t = Instant::now();
+                    for _ in 0..50 {
+                        rightmost_roots_with(black_box(&dde), &opts, &mut ws, &mut sp)
+                            .expect("solves");
+                    }
+                    t.elapsed().as_secs_f64() / 50.0
+                })
+                .fold(f64::INFINITY, f64::min);
+            eprintln!("t1 = {t1} {name}: best batch mean {:.2} us", best * 1e6);
             c.bench_function(&format!("rightmost/t1={t1}/{name}"), |b| {
                 b.iter(|| {
                     rightmost_roots_with(black_box(&dde), &opts, &mut ws, &mut sp).expect("solves");
