@@ -12,9 +12,10 @@
 //!    already found. Refinement stops once `roots` roots are kept and the remaining candidates
 //!    lie left of both the imaginary axis and every kept root.
 //! 3. Adaptive `N` (`Options::nodes = None`): `N = min_nodes, ⌈1.5 N⌉, …` until every
-//!    reported root lies in the resolved disc `|s| τ_max ≤ resolution·N` and either every
-//!    reported root has *settled* (the discretisation eigenvalue it came from is within
-//!    `settle_tol·max(1, |s|)` of its Newton limit: the discretisation has converged there) or
+//!    reported root lies in the resolved disc `|s| τ_max ≤ resolution·N`, at least `roots`
+//!    roots were found, and either every reported root has *settled* (the discretisation
+//!    eigenvalue it came from is within `settle_tol·max(1, |s|)` of its Newton limit: the
+//!    discretisation has converged there) or
 //!    two consecutive resolutions give the same refined roots (to `tol·max(1, |s|)`) and the
 //!    same unstable count. The result reports the last `N`. Because every reported root is
 //!    Newton-refined, its accuracy is that of Newton (≈ machine precision times its
@@ -53,7 +54,8 @@ pub struct Options {
     pub discretisation: Discretisation,
     /// Dense eigenvalue solver [`Eigensolver::Auto`].
     pub eigensolver: Eigensolver,
-    /// Adaptive `N` is accepted at the first resolution where every reported root lies within
+    /// Adaptive `N` is accepted at the first resolution (with at least `roots` roots found)
+    /// where every reported root lies within
     /// `settle_tol·max(1, |s|)` of the discretisation eigenvalue it was refined from (the
     /// discretisation has converged there), or where two consecutive resolutions agree
     /// [1e-4].
@@ -531,12 +533,18 @@ pub fn rightmost_roots_with(
         ws.refine(dde, opts, out);
         let tau = dde.tau_max();
         let resolved = |r: &Root| r.value.norm() * tau <= opts.resolution * n as f64;
-        let settled = !out.roots.is_empty()
+        // neither test counts before as many roots as requested were found: a coarse
+        // discretisation may resolve just the first (two coarse ones may agree on it). A DDE
+        // with fewer roots (degenerate, `det Δ` free of `e^{−sτ}`) runs to `max_nodes` and
+        // reports what it found.
+        let enough = out.roots.len() >= opts.roots;
+        let settled = enough
             && out
                 .roots
                 .iter()
                 .all(|r| resolved(r) && r.moved <= opts.settle_tol * r.value.norm().max(1.0));
-        let agree = out.solves > 1
+        let agree = enough
+            && out.solves > 1
             && out.roots.iter().all(resolved)
             && same_roots(&ws.prev, out, prev_unstable, opts.tol);
         if settled || agree {

@@ -151,3 +151,61 @@ fn spurious_root_trap_reports_nothing_right_of_minus_one() {
         }
     }
 }
+
+/// A coarse first resolution may resolve only the rightmost root; it must not be accepted as
+/// "settled" with fewer roots than requested. LuGre linearisation at the paper's parameters
+/// (kc1 = 2, t1 = 0.75, written out as in the bench): at N = 4 only the first of the two
+/// rightmost roots (the second is −7.41) is in reach.
+#[test]
+fn coarse_start_still_reports_the_requested_number_of_roots() {
+    let (mu_s, mu_k, vs, xi, n0, sigma0, sigma1, vb, kc1): (
+        f64,
+        f64,
+        f64,
+        f64,
+        f64,
+        f64,
+        f64,
+        f64,
+        f64,
+    ) = (0.3, 0.1, 0.1, 0.05, 1.0, 100.0, 10.0, 0.18, 2.0);
+    let e = (-(vb / vs) * (vb / vs)).exp();
+    let g = mu_k + (mu_s - mu_k) * e;
+    let dg = -2.0 * vb / (vs * vs) * (mu_s - mu_k) * e;
+    let (a0, c) = (sigma0 * vb / g, vb * dg / g);
+    let l = [
+        0.0,
+        1.0,
+        0.0,
+        -1.0 - kc1 * g,
+        -2.0 * xi - n0 * sigma1 * c,
+        n0 * (sigma0 - sigma1 * a0),
+        0.0,
+        -c,
+        -a0,
+        kc1 * g,
+        0.0,
+    ];
+    let dde = lugre_like(&l, 0.75);
+    let reference = rightmost_roots(&dde, &Options::default()).unwrap();
+    assert_eq!(reference.roots.len(), 2);
+    for min_nodes in 2..=8 {
+        let sp = rightmost_roots(
+            &dde,
+            &Options {
+                min_nodes,
+                ..Options::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(sp.roots.len(), 2, "min_nodes = {min_nodes}: {sp:?}");
+        for (x, y) in sp.roots.iter().zip(&reference.roots) {
+            let d = (x.value - y.value).norm();
+            assert!(
+                d <= 1e-10 * y.value.norm().max(1.0),
+                "min_nodes = {min_nodes}: {x:?} vs {y:?}"
+            );
+        }
+        assert_eq!(sp.n_unstable, reference.n_unstable);
+    }
+}
