@@ -3,10 +3,12 @@
 //! `balanc`/`elmhes`/`hqr`, as in Press et al., *Numerical Recipes*, 2nd ed., §11.5–11.6).
 //!
 //! For the generators of this crate (a few dozen rows) faer's general-purpose dense solver
-//! spends most of its time in set-up (≈ 30 µs at n = 11, 100 µs at n = 21, measured in
-//! `docs/perf/stability.md`), while this textbook `O(10 n³)` iteration takes a few
-//! microseconds. Larger matrices go to faer ([`crate::Eigensolver`]). The two agree to
-//! rounding (`tests/eigensolver.rs`); accuracy beyond that comes from Newton refinement anyway.
+//! spends most of its time in set-up (≈ 20 µs at n = 11, 84 µs at n = 21, measured in
+//! `docs/perf/stability.md`), while this textbook `O(10 n³)` iteration takes 8 and 31 µs.
+//! The inner loops work on split row slices and chunked rows so that they carry no bounds
+//! checks (the workspace forbids `unsafe`). Larger matrices go to faer
+//! ([`crate::Eigensolver`]). The two agree to rounding (`tests/eigensolver.rs`); accuracy
+//! beyond that comes from Newton refinement anyway.
 
 /// Eigenvalues of the row-major `n × n` matrix `a` (destroyed) into `wr`, `wi`.
 /// `Err(())` if the QR iteration needs more than 60 iterations for one eigenvalue.
