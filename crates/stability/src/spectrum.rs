@@ -28,7 +28,7 @@
 
 use crate::StabilityError;
 use crate::generator::{Discretisation, GeneratorScratch, generator_dim};
-use dde::{Complex64, LinearDde, Status, complex_det_and_derivative};
+use dde::{Complex64, LinearDde, Status, complex_det, complex_det_and_derivative};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors};
 use faer::{Col, Mat, Par};
@@ -298,6 +298,14 @@ impl Workspace {
         complex_det_and_derivative(d, &self.det_m, &self.det_dm, &mut self.det_scratch)
     }
 
+    /// `det Δ(s)` alone (for the residual of a converged root), without allocating.
+    fn det_only(&mut self, dde: &LinearDde, s: Complex64) -> Complex64 {
+        let d = dde.dim();
+        self.det_m.resize(d * d, Complex64::new(0.0, 0.0));
+        dde.characteristic_matrix_into(s, &mut self.det_m);
+        complex_det(d, &mut self.det_m)
+    }
+
     /// Eigenvalues (`Im ≥ 0`, rightmost first) of the generator with `n` nodes into `self.cand`.
     fn eigenvalues(
         &mut self,
@@ -415,8 +423,7 @@ impl Workspace {
         if s.im.abs() <= tol * s.norm().max(1.0) {
             s.im = 0.0;
         }
-        let (f, _) = self.determinant(dde, s);
-        let residual = f.norm() / dde.determinant_scale(s);
+        let residual = self.det_only(dde, s).norm() / dde.determinant_scale(s);
         Some(Root {
             value: s,
             residual,
