@@ -21,6 +21,52 @@ fn det_shifted(a: &Mat<f64>, lambda: Complex64) -> Complex64 {
     complex_det(n, &mut m)
 }
 
+/// Frobenius condition number ‖M‖_F ‖M⁻¹‖_F of `M = A − λI` (Gauss–Jordan with partial
+/// pivoting): an LU determinant has relative rounding error of order n ε κ(M).
+fn condition_shifted(a: &Mat<f64>, lambda: Complex64) -> f64 {
+    let n = a.nrows();
+    let zero = Complex64::new(0.0, 0.0);
+    let mut m = vec![zero; n * n];
+    let mut inv = vec![zero; n * n];
+    for i in 0..n {
+        for j in 0..n {
+            m[i * n + j] = Complex64::new(a[(i, j)], 0.0) - if i == j { lambda } else { zero };
+        }
+        inv[i * n + i] = Complex64::new(1.0, 0.0);
+    }
+    let norm_m = m.iter().map(|v| v.norm_sqr()).sum::<f64>().sqrt();
+    for k in 0..n {
+        let p = (k..n)
+            .max_by(|&x, &y| m[x * n + k].norm().total_cmp(&m[y * n + k].norm()))
+            .unwrap();
+        if m[p * n + k].norm() == 0.0 {
+            return f64::INFINITY;
+        }
+        for j in 0..n {
+            m.swap(k * n + j, p * n + j);
+            inv.swap(k * n + j, p * n + j);
+        }
+        let piv = m[k * n + k];
+        for j in 0..n {
+            m[k * n + j] /= piv;
+            inv[k * n + j] /= piv;
+        }
+        for i in 0..n {
+            if i != k {
+                let f = m[i * n + k];
+                if f != zero {
+                    for j in 0..n {
+                        let (mk, ik) = (m[k * n + j], inv[k * n + j]);
+                        m[i * n + j] -= f * mk;
+                        inv[i * n + j] -= f * ik;
+                    }
+                }
+            }
+        }
+    }
+    norm_m * inv.iter().map(|v| v.norm_sqr()).sum::<f64>().sqrt()
+}
+
 fn eigenvalues(a: &Mat<f64>) -> Vec<Complex64> {
     a.eigenvalues()
         .unwrap()
@@ -67,7 +113,12 @@ proptest! {
         let z = z_block(n, tau);
         let lhs = det_shifted(&full, lambda);
         let rhs = det_shifted(&red, lambda) * det_shifted(&z, lambda).powi(2);
-        prop_assert!((lhs - rhs).norm() <= 1e-9 * lhs.norm().max(rhs.norm()), "{lhs} vs {rhs}");
+        // an LU determinant has relative rounding error ~ n ε κ: allow 10 n ε κ per factor
+        let kappa = condition_shifted(&full, lambda)
+            + condition_shifted(&red, lambda)
+            + 2.0 * condition_shifted(&z, lambda);
+        let rel = (1e-12f64).max(10.0 * full.nrows() as f64 * f64::EPSILON * kappa);
+        prop_assert!((lhs - rhs).norm() <= rel * lhs.norm().max(rhs.norm()), "{lhs} vs {rhs} (κ {kappa:e})");
     }
 
     /// And the refined rightmost roots from both discretisations agree.
