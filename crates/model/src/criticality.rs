@@ -1036,4 +1036,42 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn integrator_amplitudes_match_the_normal_form_prediction() {
+        // The same square-root law with the project's integrator (`simulation::simulate`,
+        // adaptive, from a constant perturbation of the equilibrium): kc1 = 9, t1 = 0.75,
+        // vb = vb_c − δ. The first-order prediction is off by O(δ) (7 %, 1.9 % at δ = 1e-3,
+        // 2.5e-4 with the test RK4 above): the error must shrink about fourfold.
+        use crate::simulation::{InitialHistory, SimulationOptions, simulate};
+        let h0 = upper(9.0, 0.75);
+        let mut rels = Vec::new();
+        for dv in [-1e-3, -2.5e-4] {
+            let vb = h0.vb_crit + dv;
+            let p = Params {
+                vb,
+                ..paper(9.0, 0.75)
+            };
+            let want = h0.predicted_amplitude(vb).unwrap();
+            let opts = SimulationOptions {
+                t_end: 6000.0,
+                settle: 5500.0,
+                rtol: 1e-9,
+                atol: 1e-12,
+                initial: InitialHistory::Equilibrium {
+                    perturbation: [want, 0.0, 0.0],
+                },
+                ..SimulationOptions::default()
+            };
+            let sim = simulate(&p, &[], &opts);
+            assert!(sim.status.is_ok(), "{:?}", sim.status);
+            // (not `summary.decayed`: its Aitken test can flag a limit cycle that is still
+            // settling by a fraction of a per cent; the amplitude itself is what is compared)
+            assert!(!sim.summary.stick, "{:?}", sim.summary);
+            rels.push((sim.summary.amplitude - want).abs() / want);
+        }
+        assert!(rels[1] < 0.03, "{rels:?}");
+        let ratio = rels[0] / rels[1];
+        assert!((3.0..5.0).contains(&ratio), "not O(δ): {rels:?}");
+    }
 }
