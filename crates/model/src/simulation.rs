@@ -121,7 +121,9 @@ impl Default for SimulationOptions {
 /// and either `D_3 ≤ 1e-6 max(1, |x_s|)`, or `D_1 > D_2 > D_3` and the envelope extrapolates to
 /// zero: Aitken's limit `(D_1 D_3 − D_2²)/(D_1 + D_3 − 2 D_2)` of the geometric sequence is
 /// below `0.05 D_3` (a motion settling onto a limit cycle of amplitude `A > 0` extrapolates to
-/// `A`, not to 0). A denominator ≤ 0 (decay faster than geometric) counts as decayed.
+/// `A`, not to 0). A denominator ≤ 0 (decrements not shrinking: faster than geometric, or a
+/// near-constant envelope with rounding noise) counts as decayed only if `D_3 < D_1 / 2`, and
+/// an envelope that shrinks by less than 10 % over the window (`D_3 ≥ 0.9 D_1`) never does.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Summary {
     /// (max x − min x)/2.
@@ -591,13 +593,7 @@ impl Accumulator {
         } else {
             None
         };
-        let [d1, d2, d3] = self.dev;
-        let decayed = !self.stick
-            && (d3 <= floor
-                || (d1 > d2 && d2 > d3 && {
-                    let den = d1 + d3 - 2.0 * d2;
-                    den <= 0.0 || (d1 * d3 - d2 * d2) / den < 0.05 * d3
-                }));
+        let decayed = !self.stick && envelope_decays(self.dev, floor);
         Summary {
             amplitude,
             x_max: self.x_max,
@@ -809,5 +805,58 @@ pub fn simulate(p: &Params, schedule: &[ScheduleChange], opts: &SimulationOption
         },
         jac_evals: stats.jac_evals,
         segments: seg_summaries,
+    }
+}
+
+/// Whether the envelope maxima `d = [D_1, D_2, D_3]` of the three thirds of the analysis
+/// window show convergence to the equilibrium (see [`Summary::decayed`]).
+fn envelope_decays(d: [f64; 3], floor: f64) -> bool {
+    let [d1, d2, d3] = d;
+    if d3 <= floor {
+        return true;
+    }
+    // an envelope that shrinks by less than 10 % over the window cannot be extrapolated
+    // reliably (Aitken's denominator is then rounding noise): not decayed
+    if !(d1 > d2 && d2 > d3 && d3 < 0.9 * d1) {
+        return false;
+    }
+    let den = d1 + d3 - 2.0 * d2;
+    if den <= 0.0 {
+        return d3 < 0.5 * d1;
+    }
+    (d1 * d3 - d2 * d2) / den < 0.05 * d3
+}
+
+#[cfg(test)]
+mod tests {
+    use super::envelope_decays;
+
+    #[test]
+    fn decayed_envelope_cases() {
+        let floor = 1e-6;
+        // geometric decay to zero
+        assert!(envelope_decays([1.0, 0.3, 0.09], floor));
+        // below the floor
+        assert!(envelope_decays([1.0, 1.0, 1e-7], floor));
+        // geometric approach to a cycle of amplitude 0.5
+        assert!(!envelope_decays(
+            [0.5 + 0.3, 0.5 + 0.09, 0.5 + 0.027],
+            floor
+        ));
+        // a settled cycle: maxima equal up to rounding, decrements not shrinking (this used to
+        // count as decayed: the Aitken denominator is <= 0)
+        assert!(!envelope_decays(
+            [0.0118, 0.0118 - 1e-9, 0.0118 - 3e-9],
+            floor
+        ));
+        assert!(!envelope_decays(
+            [0.0118 + 2e-7, 0.0118 + 1e-7, 0.0118],
+            floor
+        ));
+        // growing or constant envelope
+        assert!(!envelope_decays([0.1, 0.2, 0.3], floor));
+        assert!(!envelope_decays([0.2, 0.2, 0.2], floor));
+        // faster than geometric decay
+        assert!(envelope_decays([1.0, 0.9, 0.2], floor));
     }
 }
