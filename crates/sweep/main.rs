@@ -1,6 +1,15 @@
-//! The `stickslip` binary. The sweep runner fills this in (issue: sweep runner); until then
-//! it only says so.
-fn main() {
-    eprintln!("stickslip: the sweep runner is not built yet; see README.md");
-    std::process::exit(2);
+//! The `stickslip` binary: a thin shell over [`sweep::cli`].
+use clap::Parser;
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let cli = sweep::cli::Cli::parse();
+    match sweep::cli::main_with(cli) {
+        Ok(code) => ExitCode::from(code),
+        Err(e) => {
+            let code = e.exit_code();
+            eprintln!("stickslip: error: {:#}", anyhow::Error::new(e));
+            ExitCode::from(code)
+        }
+    }
 }

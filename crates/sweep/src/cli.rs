@@ -1,0 +1,408 @@
+//! The command line of `stickslip`: `run`, `plan`, `inspect`.
+
+use crate::config::{ConfigError, Plan};
+use crate::dataset::{self, keys};
+use crate::grid::shard_range;
+use crate::run::{Progress, RunError, RunOptions};
+use clap::{Parser, Subcommand};
+use std::path::{Path, PathBuf};
+
+/// Parameter sweeps of the LuGre friction oscillator with delayed feedback.
+///
+/// Exit codes: 0 every job ok; 1 some jobs failed (their rows say why); 2 bad config or usage,
+/// or the run could not proceed (the message says why).
+#[derive(Parser, Debug)]
+#[command(name = "stickslip", version, about, long_about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run the jobs of one or more configs and write Parquet datasets.
+    Run {
+        /// Config file(s) (TOML; see docs/config.md).
+        #[arg(required = true)]
+        configs: Vec<PathBuf>,
+        /// Output directory [default: results/<config file stem>/; with several configs,
+        /// DIR/<stem>/].
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Worker threads [default: all cores, or RAYON_NUM_THREADS].
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+        threads: Option<u32>,
+        /// Run only shard I of N (0-based), a contiguous slice of the job ids [default: from
+        /// SLURM_ARRAY_TASK_ID (minus SLURM_ARRAY_TASK_MIN) / SLURM_ARRAY_TASK_COUNT, else 0/1].
+        #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+        shard: Option<(u64, u64)>,
+        /// Continue an interrupted run in DIR: skip jobs present in complete part files.
+        #[arg(long)]
+        resume: bool,
+        /// Print nothing (no progress, no summary).
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Validate a config and print its axes, job count and rough cost; run nothing.
+    Plan {
+        /// Config file(s).
+        #[arg(required = true)]
+        configs: Vec<PathBuf>,
+    },
+    /// Describe a dataset: schema, rows, status counts, provenance, shard coverage.
+    Inspect {
+        /// Dataset directory.
+        dir: PathBuf,
+        /// Also print the config text stored in the dataset.
+        #[arg(long)]
+        config: bool,
+        /// Exit with 1 unless every job of the grid is present.
+        #[arg(long)]
+        require_complete: bool,
+    },
+}
+
+fn parse_shard(s: &str) -> Result<(u64, u64), String> {
+    let (i, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("`{s}`: expected I/N, e.g. 0/4"))?;
+    let i: u64 = i
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{i}` is not a shard index"))?;
+    let n: u64 = n
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{n}` is not a shard count"))?;
+    if n == 0 || i >= n {
+        return Err(format!("shard {i}/{n}: need N >= 1 and 0 <= I < N"));
+    }
+    Ok((i, n))
+}
+
+/// Shard from the SLURM array environment, if set.
+fn slurm_shard() -> Result<Option<(u64, u64)>, CliError> {
+    let get = |k: &str| std::env::var(k).ok();
+    let (Some(id), Some(count)) = (get("SLURM_ARRAY_TASK_ID"), get("SLURM_ARRAY_TASK_COUNT"))
+    else {
+        return Ok(None);
+    };
+    let bad = |what: String| CliError::Usage(format!("SLURM array environment: {what}"));
+    let id: u64 = id
+        .parse()
+        .map_err(|_| bad(format!("SLURM_ARRAY_TASK_ID = `{id}`")))?;
+    let count: u64 = count
+        .parse()
+        .map_err(|_| bad(format!("SLURM_ARRAY_TASK_COUNT = `{count}`")))?;
+    let min: u64 = match get("SLURM_ARRAY_TASK_MIN") {
+        Some(m) => m
+            .parse()
+            .map_err(|_| bad(format!("SLURM_ARRAY_TASK_MIN = `{m}`")))?,
+        None => 0,
+    };
+    let i = id
+        .checked_sub(min)
+        .ok_or_else(|| bad("task id below the minimum".into()))?;
+    parse_shard(&format!("{i}/{count}")).map(Some).map_err(bad)
+}
+
+/// Errors of the CLI; each maps to an exit code.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// A config is invalid.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// Bad usage.
+    #[error("{0}")]
+    Usage(String),
+    /// The run could not proceed.
+    #[error(transparent)]
+    Run(#[from] RunError),
+    /// The dataset could not be read.
+    #[error(transparent)]
+    Dataset(#[from] dataset::DatasetError),
+}
+
+impl CliError {
+    /// The exit code (always 2: bad config, usage or an unworkable run).
+    pub fn exit_code(&self) -> u8 {
+        2
+    }
+}
+
+/// Parse the arguments and run; `Ok(exit code)`.
+pub fn main_with(cli: Cli) -> Result<u8, CliError> {
+    match cli.command {
+        Command::Run {
+            configs,
+            out,
+            threads,
+            shard,
+            resume,
+            quiet,
+        } => {
+            // Validate every config before running any.
+            let plans = configs
+                .iter()
+                .map(|c| Plan::from_file(c))
+                .collect::<Result<Vec<_>, _>>()?;
+            let shard = match shard {
+                Some(s) => s,
+                None => slurm_shard()?.unwrap_or((0, 1)),
+            };
+            let several = plans.len() > 1;
+            let mut code = 0;
+            for plan in &plans {
+                let dir = match (&out, several) {
+                    (Some(d), false) => d.clone(),
+                    (Some(d), true) => d.join(plan.stem()),
+                    (None, _) => Path::new("results").join(plan.stem()),
+                };
+                let opts = RunOptions {
+                    out: dir,
+                    threads: threads.map(|t| t as usize),
+                    shard,
+                    resume,
+                    progress: if quiet {
+                        Progress::Quiet
+                    } else {
+                        Progress::Auto
+                    },
+                };
+                let s = crate::run::run(plan, &opts)?;
+                if !quiet {
+                    let ok = s.jobs - s.failed;
+                    let resumed = if s.resumed > 0 {
+                        format!(", {} from an earlier run", s.resumed)
+                    } else {
+                        String::new()
+                    };
+                    let shard_txt = if shard.1 > 1 {
+                        format!(" (shard {}/{})", shard.0, shard.1)
+                    } else {
+                        String::new()
+                    };
+                    eprintln!(
+                        "stickslip: {} jobs{shard_txt}: {ok} ok, {} failed{resumed}; {} rows in {:.2} s -> {}",
+                        s.jobs,
+                        s.failed,
+                        s.rows,
+                        s.wall.as_secs_f64(),
+                        s.out.display()
+                    );
+                }
+                if s.failed > 0 {
+                    code = 1;
+                }
+            }
+            Ok(code)
+        }
+        Command::Plan { configs } => {
+            for c in &configs {
+                let plan = Plan::from_file(c)?;
+                print_plan(&plan);
+            }
+            Ok(0)
+        }
+        Command::Inspect {
+            dir,
+            config,
+            require_complete,
+        } => inspect(&dir, config, require_complete),
+    }
+}
+
+fn fmt_values(v: &crate::grid::Values) -> String {
+    use crate::grid::Values::*;
+    match v {
+        List(l) if l.len() <= 8 => format!("{l:?}"),
+        List(l) => format!(
+            "[{}, {}, …, {}] ({} values)",
+            l[0],
+            l[1],
+            l[l.len() - 1],
+            l.len()
+        ),
+        Linspace { a, b, n } => format!("linspace {a} … {b} ({n} values)"),
+        Logspace { a, b, n } => format!("logspace {a} … {b} ({n} values, geometric)"),
+    }
+}
+
+fn print_plan(plan: &Plan) {
+    let g = &plan.grid;
+    println!("config:   {}", plan.path.display());
+    if let Some(d) = &plan.description {
+        println!("about:    {d}");
+    }
+    println!("kind:     {}", plan.task.kind());
+    println!("hash:     {}", plan.hash);
+    let varied: Vec<_> = g.varied().collect();
+    let fixed: Vec<String> = model::PARAM_NAMES
+        .iter()
+        .filter(|n| !varied.contains(n))
+        .map(|n| format!("{n} = {}", g.base.get(n).unwrap_or(f64::NAN)))
+        .collect();
+    println!("fixed:    {}", fixed.join(", "));
+    println!("axes (slowest first; job id = mixed-radix index, last axis fastest):");
+    if g.dims.is_empty() {
+        println!("  (none: one job)");
+    }
+    for d in &g.dims {
+        if d.axes.len() == 1 {
+            println!("  {:<8} {}", d.axes[0].0, fmt_values(&d.axes[0].1));
+        } else {
+            println!("  zip of {} ({} points):", d.axes.len(), d.len);
+            for (n, v) in &d.axes {
+                println!("    {n:<8} {}", fmt_values(v));
+            }
+        }
+    }
+    if let crate::kinds::Task::Continuation(c) = &plan.task {
+        println!(
+            "continued: {} {} (up, then down)",
+            c.param,
+            fmt_values(&c.values)
+        );
+    }
+    println!("jobs:     {}", g.total);
+    println!("per job:  {}", plan.task.cost_per_job());
+    let rows = match &plan.task {
+        crate::kinds::Task::Continuation(c) => format!("{} rows", g.total * 2 * c.values.len()),
+        crate::kinds::Task::HopfCurve(_) | crate::kinds::Task::CriticalVelocity(_) => {
+            format!("≥ {} rows (one per curve sample / crossing)", g.total)
+        }
+        _ => format!("{} rows", g.total),
+    };
+    println!("output:   {rows}");
+    if let crate::kinds::Task::Simulate(s) = &plan.task
+        && let Some(h) = s.output_interval
+    {
+        let per = (s.t_end / h).floor() as u64 + 1;
+        println!(
+            "          time series: ~{per} samples per job, ~{} in all",
+            per * g.total
+        );
+    }
+    println!();
+}
+
+fn inspect(dir: &Path, show_config: bool, require_complete: bool) -> Result<u8, CliError> {
+    if !dir.is_dir() {
+        return Err(CliError::Usage(format!(
+            "{} is not a directory",
+            dir.display()
+        )));
+    }
+    let scan = dataset::scan(dir)?;
+    println!("dataset:  {}", dir.display());
+    let Some(first) = scan.parts.first() else {
+        println!("no complete part files");
+        for (p, why) in &scan.invalid {
+            println!("invalid:  {} ({why})", p.display());
+        }
+        for t in &scan.temps {
+            println!("unfinished (ignored): {}", t.display());
+        }
+        return Ok(if require_complete { 1 } else { 0 });
+    };
+    let m = |k: &str| first.meta.get(k).cloned().unwrap_or_else(|| "?".into());
+    println!("kind:     {}", m(keys::KIND));
+    println!(
+        "config:   {} (hash {})",
+        m(keys::CONFIG_FILE),
+        m(keys::CONFIG_HASH)
+    );
+    println!("version:  stickslip {}", m(keys::VERSION));
+    let mut hashes: Vec<&str> = scan.parts.iter().map(|p| p.hash.as_str()).collect();
+    hashes.sort();
+    hashes.dedup();
+    if hashes.len() > 1 {
+        println!(
+            "WARNING:  parts from {} different configs: {hashes:?}",
+            hashes.len()
+        );
+    }
+    let rows: u64 = scan.parts.iter().map(|p| p.rows).sum();
+    let failed: u64 = scan.parts.iter().map(|p| p.failed_jobs).sum();
+    let total = first.total_jobs;
+    let covered = dataset::union(scan.parts.iter().map(|p| (p.start, p.end)));
+    let have = dataset::overlap((0, total), &covered);
+    println!("parts:    {} ({} rows)", scan.parts.len(), rows);
+    println!(
+        "jobs:     {have} of {total} present ({failed} with failures){}",
+        if have == total { ", complete" } else { "" }
+    );
+    let counts = dataset::status_counts(&scan.parts)?;
+    let counts: Vec<String> = counts.iter().map(|(k, v)| format!("{k} {v}")).collect();
+    println!("status:   {}", counts.join(", "));
+    let schema = dataset::arrow_schema(&first.path)?;
+    println!("schema:");
+    for f in schema.fields() {
+        println!(
+            "  {:<16} {}{}",
+            f.name(),
+            f.data_type(),
+            if f.is_nullable() { " (nullable)" } else { "" }
+        );
+    }
+    if !scan.series.is_empty() {
+        let n: u64 = scan.series.iter().map(|p| p.rows).sum();
+        println!(
+            "timeseries/: {} parts, {n} samples (job_id, tau, x, u, z)",
+            scan.series.len()
+        );
+    }
+    // shard coverage, for every shard count seen
+    let mut counts: Vec<u64> = scan.parts.iter().map(|p| p.shard.1).collect();
+    counts.sort();
+    counts.dedup();
+    for n in counts {
+        println!("shards of {n}:");
+        for i in 0..n {
+            let r = shard_range(total, i, n);
+            let got = dataset::overlap(r, &covered);
+            let state = if got == r.1 - r.0 {
+                "complete"
+            } else if got == 0 {
+                "missing"
+            } else {
+                "partial"
+            };
+            println!(
+                "  {i}/{n}  jobs {}..{}  {state} ({got}/{})",
+                r.0,
+                r.1,
+                r.1 - r.0
+            );
+        }
+    }
+    let gaps = dataset::missing((0, total), &covered);
+    if !gaps.is_empty() {
+        let shown: Vec<String> = gaps
+            .iter()
+            .take(10)
+            .map(|(a, b)| format!("{a}..{b}"))
+            .collect();
+        println!(
+            "missing job ranges: {}{}",
+            shown.join(", "),
+            if gaps.len() > 10 { ", …" } else { "" }
+        );
+    }
+    for (p, why) in &scan.invalid {
+        println!("invalid:  {} ({why})", p.display());
+    }
+    for t in &scan.temps {
+        println!("unfinished (ignored; removed by --resume): {}", t.display());
+    }
+    if show_config {
+        println!("--- config ---\n{}", m(keys::CONFIG));
+    }
+    Ok(if require_complete && have < total {
+        1
+    } else {
+        0
+    })
+}

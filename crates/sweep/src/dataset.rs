@@ -1,0 +1,513 @@
+//! The on-disk dataset: a directory of zstd Parquet part files.
+//!
+//! ```text
+//! DIR/part-<start>-<end>.parquet              rows of jobs start..end (end exclusive, 12 digits)
+//! DIR/timeseries/part-<start>-<end>.parquet   time series of the same jobs (kinds that have one)
+//! DIR/.tmp-part-<start>.parquet               a part being written (never read)
+//! ```
+//!
+//! A part is written under its temporary name and renamed when complete (time-series part
+//! first, main part last: the main part's rename is the commit). Its footer's key-value
+//! metadata records the config, its hash, the version, the shard and the job range
+//! ([`keys`]); [`scan`] trusts a part only after reading that footer.
+
+use crate::table::{RowBatcher, SeriesBatcher, schema, timeseries_schema};
+use arrow::array::{Array, RecordBatch, StringArray};
+use arrow::datatypes::SchemaRef;
+use parquet::arrow::ArrowWriter;
+use parquet::arrow::ProjectionMask;
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::basic::{Compression, ZstdLevel};
+use parquet::file::metadata::KeyValue;
+use parquet::file::properties::WriterProperties;
+use parquet::file::reader::{FileReader, SerializedFileReader};
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+/// Metadata keys of every part file.
+pub mod keys {
+    /// stickslip version that wrote the part.
+    pub const VERSION: &str = "stickslip.version";
+    /// Kind of the sweep.
+    pub const KIND: &str = "stickslip.kind";
+    /// The config text, verbatim.
+    pub const CONFIG: &str = "stickslip.config";
+    /// Hash of the canonical config.
+    pub const CONFIG_HASH: &str = "stickslip.config_hash";
+    /// Path of the config file as given.
+    pub const CONFIG_FILE: &str = "stickslip.config_file";
+    /// Shard "I/N".
+    pub const SHARD: &str = "stickslip.shard";
+    /// Job range of the shard, "start..end".
+    pub const SHARD_JOBS: &str = "stickslip.shard_jobs";
+    /// Jobs in the whole grid.
+    pub const TOTAL_JOBS: &str = "stickslip.total_jobs";
+    /// Job range of this part, "start..end".
+    pub const JOBS: &str = "stickslip.jobs";
+    /// Rows in this part.
+    pub const ROWS: &str = "stickslip.rows";
+    /// Jobs of this part with a failed row.
+    pub const FAILED_JOBS: &str = "stickslip.failed_jobs";
+    /// "rows" or "timeseries".
+    pub const TABLE: &str = "stickslip.table";
+}
+
+/// Name of the time-series subdirectory.
+pub const TIMESERIES: &str = "timeseries";
+
+/// I/O and format errors of the dataset.
+#[derive(Debug, thiserror::Error)]
+pub enum DatasetError {
+    /// A file-system operation failed.
+    #[error("{what} {path}: {source}")]
+    Io {
+        /// What was being done.
+        what: &'static str,
+        /// On which path.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// Parquet or Arrow failed.
+    #[error("{path}: {message}")]
+    Format {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        message: String,
+    },
+}
+
+fn io<'a>(what: &'static str, path: &'a Path) -> impl FnOnce(std::io::Error) -> DatasetError + 'a {
+    move |source| DatasetError::Io {
+        what,
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+fn fmt_err(path: &Path) -> impl FnOnce(parquet::errors::ParquetError) -> DatasetError + '_ {
+    move |e| DatasetError::Format {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// Final name of a part.
+pub fn part_name(start: u64, end: u64) -> String {
+    format!("part-{start:012}-{end:012}.parquet")
+}
+
+/// Temporary name of a part being written.
+pub fn tmp_name(start: u64) -> String {
+    format!(".tmp-part-{start:012}.parquet")
+}
+
+/// What the footer of a complete part says.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PartInfo {
+    /// The file.
+    pub path: PathBuf,
+    /// First job.
+    pub start: u64,
+    /// One past the last job.
+    pub end: u64,
+    /// Rows (from the footer's row count).
+    pub rows: u64,
+    /// Jobs with a failed row.
+    pub failed_jobs: u64,
+    /// Config hash.
+    pub hash: String,
+    /// Shard (index, count).
+    pub shard: (u64, u64),
+    /// Jobs in the grid.
+    pub total_jobs: u64,
+    /// All key-value metadata.
+    pub meta: BTreeMap<String, String>,
+}
+
+/// The contents of a dataset directory.
+#[derive(Clone, Debug, Default)]
+pub struct Scan {
+    /// Complete main parts, by start.
+    pub parts: Vec<PartInfo>,
+    /// Complete time-series parts, by start.
+    pub series: Vec<PartInfo>,
+    /// Files named like parts whose footer could not be read or is not ours (path, why).
+    pub invalid: Vec<(PathBuf, String)>,
+    /// Temporary files of unfinished parts (main and time series).
+    pub temps: Vec<PathBuf>,
+}
+
+fn parse_range(s: &str) -> Option<(u64, u64)> {
+    let (a, b) = s.split_once("..")?;
+    Some((a.parse().ok()?, b.parse().ok()?))
+}
+
+/// Read a part's footer.
+pub fn read_footer(path: &Path) -> Result<PartInfo, String> {
+    let file = File::open(path).map_err(|e| e.to_string())?;
+    let reader = SerializedFileReader::new(file).map_err(|e| e.to_string())?;
+    let fm = reader.metadata().file_metadata();
+    let meta: BTreeMap<String, String> = fm
+        .key_value_metadata()
+        .map(|kv| {
+            kv.iter()
+                .filter_map(|k| Some((k.key.clone(), k.value.clone()?)))
+                .collect()
+        })
+        .unwrap_or_default();
+    let get = |k: &str| {
+        meta.get(k)
+            .ok_or_else(|| format!("no `{k}` in the footer metadata"))
+    };
+    let (start, end) = parse_range(get(keys::JOBS)?).ok_or("bad job range")?;
+    let rows: u64 = get(keys::ROWS)?.parse().map_err(|_| "bad row count")?;
+    if rows != fm.num_rows() as u64 {
+        return Err(format!(
+            "footer says {} rows, metadata {rows}",
+            fm.num_rows()
+        ));
+    }
+    let shard = get(keys::SHARD)?
+        .split_once('/')
+        .and_then(|(i, n)| Some((i.parse().ok()?, n.parse().ok()?)))
+        .ok_or("bad shard")?;
+    Ok(PartInfo {
+        path: path.to_path_buf(),
+        start,
+        end,
+        rows,
+        failed_jobs: get(keys::FAILED_JOBS)?.parse().unwrap_or(0),
+        hash: get(keys::CONFIG_HASH)?.clone(),
+        shard,
+        total_jobs: get(keys::TOTAL_JOBS)?.parse().map_err(|_| "bad total")?,
+        meta,
+    })
+}
+
+fn scan_one(dir: &Path, parts: &mut Vec<PartInfo>, scan: &mut Scan) -> Result<(), DatasetError> {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(io("cannot list", dir)(e)),
+    };
+    let mut names: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    names.sort();
+    for path in names {
+        let Some(name) = path.file_name().and_then(|n| n.to_str()) else {
+            continue;
+        };
+        if name.starts_with(".tmp-part-") {
+            scan.temps.push(path.clone());
+        } else if name.starts_with("part-") && name.ends_with(".parquet") {
+            match read_footer(&path) {
+                Ok(p) => parts.push(p),
+                Err(why) => scan.invalid.push((path.clone(), why)),
+            }
+        }
+    }
+    parts.sort_by_key(|p| (p.start, p.end));
+    Ok(())
+}
+
+/// List the parts of a dataset directory (a missing directory is an empty dataset).
+pub fn scan(dir: &Path) -> Result<Scan, DatasetError> {
+    let mut s = Scan::default();
+    let mut parts = Vec::new();
+    scan_one(dir, &mut parts, &mut s)?;
+    let mut series = Vec::new();
+    scan_one(&dir.join(TIMESERIES), &mut series, &mut s)?;
+    s.parts = parts;
+    s.series = series;
+    Ok(s)
+}
+
+/// Union of the half-open ranges, merged and sorted.
+pub fn union(ranges: impl IntoIterator<Item = (u64, u64)>) -> Vec<(u64, u64)> {
+    let mut v: Vec<(u64, u64)> = ranges.into_iter().filter(|(a, b)| b > a).collect();
+    v.sort();
+    let mut out: Vec<(u64, u64)> = Vec::new();
+    for (a, b) in v {
+        match out.last_mut() {
+            Some(last) if a <= last.1 => last.1 = last.1.max(b),
+            _ => out.push((a, b)),
+        }
+    }
+    out
+}
+
+/// `range` minus the (merged, sorted) `covered` ranges.
+pub fn missing(range: (u64, u64), covered: &[(u64, u64)]) -> Vec<(u64, u64)> {
+    let mut out = Vec::new();
+    let mut at = range.0;
+    for &(a, b) in covered {
+        if b <= at || a >= range.1 {
+            continue;
+        }
+        if a > at {
+            out.push((at, a));
+        }
+        at = at.max(b);
+    }
+    if at < range.1 {
+        out.push((at, range.1));
+    }
+    out
+}
+
+/// Jobs of `covered` inside `range`.
+pub fn overlap(range: (u64, u64), covered: &[(u64, u64)]) -> u64 {
+    covered
+        .iter()
+        .map(|&(a, b)| b.min(range.1).saturating_sub(a.max(range.0)))
+        .sum()
+}
+
+/// Metadata common to every part of a run.
+#[derive(Clone, Debug)]
+pub struct RunMeta {
+    /// (key, value) pairs.
+    pub pairs: Vec<(&'static str, String)>,
+    /// Rows per row group.
+    pub row_group_rows: usize,
+}
+
+struct OpenFile {
+    tmp: PathBuf,
+    writer: ArrowWriter<File>,
+}
+
+fn open_writer(
+    dir: &Path,
+    start: u64,
+    schema: SchemaRef,
+    meta: &RunMeta,
+) -> Result<OpenFile, DatasetError> {
+    let tmp = dir.join(tmp_name(start));
+    let file = File::create(&tmp).map_err(io("cannot create", &tmp))?;
+    let props = WriterProperties::builder()
+        .set_compression(Compression::ZSTD(ZstdLevel::default()))
+        .set_max_row_group_row_count(Some(meta.row_group_rows.max(1)))
+        .build();
+    let writer = ArrowWriter::try_new(file, schema, Some(props)).map_err(fmt_err(&tmp))?;
+    Ok(OpenFile { tmp, writer })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn close_writer(
+    mut f: OpenFile,
+    dir: &Path,
+    start: u64,
+    end: u64,
+    rows: u64,
+    failed: u64,
+    table: &str,
+    meta: &RunMeta,
+) -> Result<PathBuf, DatasetError> {
+    let mut kv: Vec<(&str, String)> = meta.pairs.clone();
+    kv.push((keys::JOBS, format!("{start}..{end}")));
+    kv.push((keys::ROWS, rows.to_string()));
+    kv.push((keys::FAILED_JOBS, failed.to_string()));
+    kv.push((keys::TABLE, table.to_string()));
+    for (k, v) in kv {
+        f.writer
+            .append_key_value_metadata(KeyValue::new(k.to_string(), v));
+    }
+    let file = f.writer.into_inner().map_err(fmt_err(&f.tmp))?;
+    file.sync_all().map_err(io("cannot sync", &f.tmp))?;
+    drop(file);
+    let dest = dir.join(part_name(start, end));
+    std::fs::rename(&f.tmp, &dest).map_err(io("cannot rename into", &dest))?;
+    Ok(dest)
+}
+
+/// Writes consecutive jobs into part files, rolling parts by rows and age.
+pub struct PartWriter {
+    dir: PathBuf,
+    meta: RunMeta,
+    schema: SchemaRef,
+    series: bool,
+    part_rows: usize,
+    part_age: std::time::Duration,
+    cur: Option<Current>,
+    /// Paths of the parts completed so far.
+    pub written: Vec<PathBuf>,
+}
+
+struct Current {
+    start: u64,
+    next: u64,
+    rows: u64,
+    failed: u64,
+    opened: std::time::Instant,
+    main: OpenFile,
+    batch: RowBatcher,
+    ts: Option<(OpenFile, SeriesBatcher, u64)>,
+}
+
+impl PartWriter {
+    /// A writer into `dir` for a kind's columns (`series`: also write `timeseries/`).
+    pub fn new(
+        dir: &Path,
+        columns: &[crate::table::Column],
+        series: bool,
+        meta: RunMeta,
+        part_rows: usize,
+        part_seconds: f64,
+    ) -> Self {
+        Self {
+            dir: dir.to_path_buf(),
+            meta,
+            schema: schema(columns),
+            series,
+            part_rows,
+            part_age: std::time::Duration::from_secs_f64(part_seconds),
+            cur: None,
+            written: Vec::new(),
+        }
+    }
+
+    /// Append one job's output (jobs must come in increasing id order; a gap closes the part).
+    pub fn push(
+        &mut self,
+        out: &crate::table::JobOutput,
+        columns: &[crate::table::Column],
+    ) -> Result<(), DatasetError> {
+        if self.cur.as_ref().is_some_and(|c| c.next != out.job_id) {
+            self.close()?;
+        }
+        if self.cur.is_none() {
+            let main = open_writer(&self.dir, out.job_id, self.schema.clone(), &self.meta)?;
+            let ts = if self.series {
+                let d = self.dir.join(TIMESERIES);
+                Some((
+                    open_writer(&d, out.job_id, timeseries_schema(), &self.meta)?,
+                    SeriesBatcher::default(),
+                    0,
+                ))
+            } else {
+                None
+            };
+            self.cur = Some(Current {
+                start: out.job_id,
+                next: out.job_id,
+                rows: 0,
+                failed: 0,
+                opened: std::time::Instant::now(),
+                main,
+                batch: RowBatcher::new(columns),
+                ts,
+            });
+        }
+        let rg = self.meta.row_group_rows;
+        let Some(c) = self.cur.as_mut() else {
+            return Ok(());
+        };
+        for r in &out.rows {
+            c.batch.push(out.job_id, r);
+            c.rows += 1;
+            if c.batch.len() >= rg {
+                write(&mut c.main, c.batch.finish())?;
+            }
+        }
+        if let Some((f, b, n)) = c.ts.as_mut() {
+            for s in &out.timeseries {
+                b.push(out.job_id, s);
+                *n += 1;
+                if b.len() >= rg {
+                    write(f, b.finish())?;
+                }
+            }
+        }
+        if !out.is_ok() {
+            c.failed += 1;
+        }
+        c.next = out.job_id + 1;
+        if c.rows as usize >= self.part_rows || c.opened.elapsed() >= self.part_age {
+            self.close()?;
+        }
+        Ok(())
+    }
+
+    /// Finish the current part, if any.
+    pub fn close(&mut self) -> Result<(), DatasetError> {
+        let Some(mut c) = self.cur.take() else {
+            return Ok(());
+        };
+        if !c.batch.is_empty() {
+            write(&mut c.main, c.batch.finish())?;
+        }
+        if let Some((mut f, mut b, n)) = c.ts.take() {
+            if !b.is_empty() {
+                write(&mut f, b.finish())?;
+            }
+            let d = self.dir.join(TIMESERIES);
+            close_writer(f, &d, c.start, c.next, n, 0, "timeseries", &self.meta)?;
+        }
+        let p = close_writer(
+            c.main, &self.dir, c.start, c.next, c.rows, c.failed, "rows", &self.meta,
+        )?;
+        self.written.push(p);
+        Ok(())
+    }
+}
+
+fn write(
+    f: &mut OpenFile,
+    batch: Result<RecordBatch, arrow::error::ArrowError>,
+) -> Result<(), DatasetError> {
+    let batch = batch.map_err(|e| DatasetError::Format {
+        path: f.tmp.clone(),
+        message: e.to_string(),
+    })?;
+    f.writer.write(&batch).map_err(fmt_err(&f.tmp))
+}
+
+/// Count the values of the `status` column over the parts.
+pub fn status_counts(parts: &[PartInfo]) -> Result<BTreeMap<String, u64>, DatasetError> {
+    let mut counts = BTreeMap::new();
+    for p in parts {
+        let file = File::open(&p.path).map_err(io("cannot open", &p.path))?;
+        let b = ParquetRecordBatchReaderBuilder::try_new(file).map_err(fmt_err(&p.path))?;
+        let mask = ProjectionMask::columns(b.parquet_schema(), ["status"]);
+        let reader = b.with_projection(mask).build().map_err(fmt_err(&p.path))?;
+        for batch in reader {
+            let batch = batch.map_err(|e| DatasetError::Format {
+                path: p.path.clone(),
+                message: e.to_string(),
+            })?;
+            if let Some(col) = batch
+                .column_by_name("status")
+                .and_then(|c| c.as_any().downcast_ref::<StringArray>())
+            {
+                for i in 0..col.len() {
+                    *counts.entry(col.value(i).to_string()).or_insert(0) += 1;
+                }
+            }
+        }
+    }
+    Ok(counts)
+}
+
+/// The Arrow schema of a part.
+pub fn arrow_schema(path: &Path) -> Result<SchemaRef, DatasetError> {
+    let file = File::open(path).map_err(io("cannot open", path))?;
+    let b = ParquetRecordBatchReaderBuilder::try_new(file).map_err(fmt_err(path))?;
+    Ok(b.schema().clone())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn union_and_missing_are_complementary() {
+        let cov = union([(5, 8), (0, 2), (7, 10), (12, 12)]);
+        assert_eq!(cov, vec![(0, 2), (5, 10)]);
+        assert_eq!(missing((0, 12), &cov), vec![(2, 5), (10, 12)]);
+        assert_eq!(missing((6, 9), &cov), vec![]);
+        assert_eq!(overlap((1, 6), &cov), 2);
+    }
+}

@@ -1,0 +1,182 @@
+//! `simulate`: the nonlinear DDE, eq. (7), from a perturbed sliding equilibrium with an
+//! optional piecewise-constant parameter schedule (the paper's Fig. 6), summarised over the
+//! window [settle, t_end], via `model::simulation::simulate`.
+
+use crate::table::{Cell, Column, DataType, JobOutput};
+use model::Params;
+use model::simulation::{
+    InitialHistory, Method, ScheduleChange, Simulation, SimulationOptions, simulate,
+};
+
+/// `[simulate]` settings (also used by `continuation`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// End time τ_end.
+    pub t_end: f64,
+    /// Start of the analysis window.
+    pub settle: f64,
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance.
+    pub atol: f64,
+    /// "auto", "explicit" or "rosenbrock".
+    pub method: &'static str,
+    /// Step budget.
+    pub max_steps: u64,
+    /// |vr| ≤ stick_tol counts as sticking.
+    pub stick_tol: f64,
+    /// Constant perturbation of (x, u, z) added to the equilibrium history.
+    pub perturbation: [f64; 3],
+    /// Sampling interval of the time series; `None` for none.
+    pub output_interval: Option<f64>,
+    /// Parameter changes (time, name, value), sorted by time.
+    pub schedule: Vec<(f64, &'static str, f64)>,
+}
+
+/// Method names accepted in configs.
+pub const METHODS: [&str; 3] = ["auto", "explicit", "rosenbrock"];
+
+impl Default for Settings {
+    fn default() -> Self {
+        let d = SimulationOptions::default();
+        let perturbation = match d.initial {
+            InitialHistory::Equilibrium { perturbation } => perturbation,
+            _ => [0.01, 0.0, 0.0],
+        };
+        Self {
+            t_end: d.t_end,
+            settle: d.settle,
+            rtol: d.rtol,
+            atol: d.atol,
+            method: "auto",
+            max_steps: d.max_steps,
+            stick_tol: d.stick_tol,
+            perturbation,
+            output_interval: d.output_interval,
+            schedule: Vec::new(),
+        }
+    }
+}
+
+/// A finished simulation, reduced to what rows need (keeps `model` types inside this layer).
+pub(crate) struct Run {
+    pub cells: Vec<Cell>,
+    pub status: &'static str,
+    pub message: String,
+    pub timeseries: Vec<[f64; 4]>,
+    pub history: model::simulation::HistorySnapshot,
+}
+
+impl Settings {
+    fn options(&self, initial: InitialHistory, with_series: bool) -> SimulationOptions {
+        SimulationOptions {
+            t_end: self.t_end,
+            settle: self.settle,
+            rtol: self.rtol,
+            atol: self.atol,
+            method: match self.method {
+                "explicit" => Method::Explicit,
+                "rosenbrock" => Method::Rosenbrock,
+                _ => Method::Auto,
+            },
+            max_steps: self.max_steps,
+            stick_tol: self.stick_tol,
+            output_interval: if with_series {
+                self.output_interval
+            } else {
+                None
+            },
+            initial,
+        }
+    }
+
+    fn schedule(&self) -> Vec<ScheduleChange> {
+        self.schedule
+            .iter()
+            .map(|&(t, name, value)| ScheduleChange {
+                t,
+                name: name.to_string(),
+                value,
+            })
+            .collect()
+    }
+
+    /// Run from the equilibrium (`previous = None`) or from a previous run's final history.
+    pub(crate) fn run_from(
+        &self,
+        p: &Params,
+        previous: Option<model::simulation::HistorySnapshot>,
+        with_series: bool,
+    ) -> Run {
+        let initial = match previous {
+            None => InitialHistory::Equilibrium {
+                perturbation: self.perturbation,
+            },
+            Some(h) => InitialHistory::Previous(h),
+        };
+        let sim = simulate(p, &self.schedule(), &self.options(initial, with_series));
+        summarise(sim)
+    }
+}
+
+fn summarise(sim: Simulation) -> Run {
+    let ok = sim.status.is_ok();
+    let s = &sim.summary;
+    let g = |v: f64| Cell::F64(ok.then_some(v));
+    let cells = vec![
+        g(s.amplitude),
+        g(s.x_max),
+        g(s.x_min),
+        g(s.u_max),
+        g(s.u_min),
+        Cell::F64(if ok { s.period } else { None }),
+        Cell::Bool(ok.then_some(s.stick)),
+        g(s.stick_fraction),
+        Cell::Bool(ok.then_some(s.decayed)),
+        Cell::Str(Some(sim.method.clone())),
+        Cell::U64(Some(sim.steps)),
+        Cell::U64(Some(sim.rejected)),
+        Cell::U64(Some(sim.rhs_evals)),
+    ];
+    let message = if ok {
+        String::new()
+    } else {
+        sim.status.to_string()
+    };
+    Run {
+        cells,
+        status: sim.status.class(),
+        message,
+        timeseries: sim.timeseries,
+        history: sim.final_history,
+    }
+}
+
+/// amplitude … steps, rejected, rhs_evals.
+pub fn columns() -> Vec<Column> {
+    use DataType::*;
+    vec![
+        Column::new("amplitude", F64),
+        Column::new("x_max", F64),
+        Column::new("x_min", F64),
+        Column::new("u_max", F64),
+        Column::new("u_min", F64),
+        Column::new("period", F64),
+        Column::new("stick", Bool),
+        Column::new("stick_fraction", F64),
+        Column::new("decayed", Bool),
+        Column::new("method", Str),
+        Column::new("steps", U64),
+        Column::new("rejected", U64),
+        Column::new("rhs_evals", U64),
+    ]
+}
+
+/// One row (and the time series when asked for).
+pub fn run(s: &Settings, job_id: u64, p: &Params) -> JobOutput {
+    let r = s.run_from(p, None, true);
+    let mut out = JobOutput::empty(job_id);
+    out.push(p, r.status, r.message, r.cells);
+    out.timeseries = r.timeseries;
+    out
+}
