@@ -1,1 +1,5 @@
-//! e2e
+//! End-to-end tests of the `stickslip` binary (the debug build, tiny configs).
+
+mod bad_configs;
+mod datasets;
+mod util;

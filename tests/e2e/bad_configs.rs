@@ -1,0 +1,246 @@
+//! A table of bad configs: each gives exit 2 and a message naming the file, line and key.
+
+use crate::util::*;
+
+/// `check(config text, line of the error, key path, words the message must contain)`.
+fn check(dir: &std::path::Path, k: usize, text: &str, line: usize, path: &str, words: &str) {
+    let cfg = write_config(dir, &format!("bad{k}.toml"), text);
+    let c = cfg.to_str().unwrap();
+    for cmd in ["plan", "run"] {
+        let out = dir.join(format!("out{k}"));
+        let o = stickslip(
+            &[cmd, c, "--out", out.to_str().unwrap()][..if cmd == "plan" { 2 } else { 4 }],
+        );
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{cmd} {text:?}: {e}");
+        let at = format!("{c}:{line}:");
+        assert!(e.contains(&at), "{text:?}: expected {at} in {e}");
+        assert!(e.contains(path), "{text:?}: expected key {path} in {e}");
+        assert!(e.contains(words), "{text:?}: expected {words:?} in {e}");
+        assert!(!e.contains("panicked"), "{e}");
+        assert!(
+            !out.exists() || super::util::parts(&out).is_empty(),
+            "no job ran"
+        );
+    }
+}
+
+#[test]
+fn bad_configs_exit_2_naming_the_line() {
+    let d = scratch("bad");
+    let cases: &[(&str, usize, &str, &str)] = &[
+        (
+            "kind = \"eigen\"\nfoo = 1\n",
+            2,
+            "<toml>",
+            "unknown field `foo`",
+        ),
+        ("kind = \"eigenvalues\"\n", 1, "kind", "allowed are"),
+        (
+            "kind = \"eigen\"\n[params]\nkc2 = 1.0\n",
+            3,
+            "<toml>",
+            "unknown field `kc2`",
+        ),
+        (
+            "kind = \"eigen\"\n[params]\nvb = -0.1\n",
+            3,
+            "params.vb",
+            "> 0",
+        ),
+        (
+            "kind = \"eigen\"\n[params]\nt1 = nan\n",
+            3,
+            "params.t1",
+            "finite",
+        ),
+        (
+            "kind = \"eigen\"\n[params]\nkc1 = \"big\"\n",
+            3,
+            "<toml>",
+            "invalid type",
+        ),
+        (
+            "kind = \"eigen\"\n[grid]\nkc1 = []\n",
+            3,
+            "grid.kc1",
+            "empty axis",
+        ),
+        (
+            "kind = \"eigen\"\n[grid]\n\nxi = [0.1, -1]\n",
+            4,
+            "grid.xi",
+            ">= 0",
+        ),
+        (
+            "kind = \"eigen\"\n[grid]\nkc1 = { linspace = [0, 1] }\n",
+            3,
+            "grid.kc1",
+            "[a, b, n]",
+        ),
+        (
+            "kind = \"eigen\"\n[grid]\nkc1 = { linspace = [0, 1, 0] }\n",
+            3,
+            "grid.kc1",
+            "n must be an integer >= 1",
+        ),
+        (
+            "kind = \"eigen\"\n[grid]\nvs = { logspace = [-3, 0, 4] }\n",
+            3,
+            "grid.vs",
+            "> 0",
+        ),
+        (
+            "kind = \"eigen\"\n[grid]\nkc1 = { range = [0, 1, 3] }\n",
+            3,
+            "grid.kc1",
+            "linspace",
+        ),
+        (
+            "kind = \"eigen\"\n[grid]\nkc1 = \"1..3\"\n",
+            3,
+            "grid.kc1",
+            "found string",
+        ),
+        (
+            "kind = \"eigen\"\n[[grid.zip]]\nkc1 = [1, 2]\nt1 = [0.5, 0.6, 0.7]\n",
+            4,
+            "grid.zip[0].t1",
+            "equal lengths",
+        ),
+        (
+            "kind = \"eigen\"\n[grid]\nkc1 = [1, 2]\n[[grid.zip]]\nkc1 = [1, 2]\n",
+            5,
+            "grid.zip[0].kc1",
+            "already varied",
+        ),
+        (
+            "kind = \"eigen\"\n[eigen]\nnodes = 1\n",
+            3,
+            "eigen.nodes",
+            "[2, 10000]",
+        ),
+        (
+            "kind = \"eigen\"\n[eigen]\nnodes = 10.5\n",
+            3,
+            "<toml>",
+            "invalid type",
+        ),
+        (
+            "kind = \"eigen\"\n[simulate]\nt_end = 10\n",
+            2,
+            "simulate",
+            "used only by kind",
+        ),
+        (
+            "kind = \"critical_velocity\"\n[grid]\nvb = [0.1, 0.2]\n",
+            3,
+            "grid.vb",
+            "cannot be a grid axis",
+        ),
+        (
+            "kind = \"critical_velocity\"\n[critical_velocity]\nvb_min = 0.5\nvb_max = 0.2\n",
+            4,
+            "critical_velocity.vb_max",
+            "must be > vb_min",
+        ),
+        (
+            "kind = \"hopf_curve\"\n[grid]\nt1 = [1, 2]\n",
+            3,
+            "grid.t1",
+            "(t1, kc1) plane",
+        ),
+        (
+            "kind = \"simulate\"\n[simulate]\nt_end = 10\nsettle = 20\n",
+            4,
+            "simulate.settle",
+            "< t_end",
+        ),
+        (
+            "kind = \"simulate\"\n[simulate]\nmethod = \"euler\"\n",
+            3,
+            "simulate.method",
+            "\"rosenbrock\"",
+        ),
+        (
+            "kind = \"simulate\"\n[simulate]\nperturbation = [0.1]\n",
+            3,
+            "simulate.perturbation",
+            "three",
+        ),
+        (
+            "kind = \"simulate\"\n[simulate]\nt_end = 100\n[[simulate.schedule]]\nt = 50\nkc1 = 1\n[[simulate.schedule]]\nt = 20\nkc1 = 2\n",
+            8,
+            "simulate.schedule[1].t",
+            "sorted by time",
+        ),
+        (
+            "kind = \"simulate\"\n[[simulate.schedule]]\nt = 5\nfoo = 1\n",
+            4,
+            "<toml>",
+            "unknown field `foo`",
+        ),
+        (
+            "kind = \"continuation\"\n",
+            1,
+            "continuation",
+            "needs a [continuation] section",
+        ),
+        (
+            "kind = \"continuation\"\n[continuation]\nparam = \"speed\"\nvalues = [1, 2]\n",
+            3,
+            "continuation.param",
+            "unknown parameter",
+        ),
+        (
+            "kind = \"continuation\"\n[continuation]\nparam = \"vb\"\nvalues = [0.3, 0.2]\n",
+            4,
+            "continuation.values",
+            "strictly increasing",
+        ),
+        (
+            "kind = \"continuation\"\n[grid]\nvb = [0.1]\n[continuation]\nparam = \"vb\"\nvalues = [0.1, 0.2]\n",
+            3,
+            "grid.vb",
+            "continued parameter",
+        ),
+        (
+            "kind = \"eigen\"\n[output]\nrow_group_rows = 200000\n",
+            3,
+            "output.row_group_rows",
+            "131072",
+        ),
+        ("kind = \"eigen\"\n[grid\nkc1 = 1\n", 2, "<toml>", ""),
+    ];
+    for (k, (text, line, path, words)) in cases.iter().enumerate() {
+        check(&d, k, text, *line, path, words);
+    }
+}
+
+#[test]
+fn bad_usage_exits_2() {
+    let cfg = root().join("configs/smoke/eigen.toml");
+    let c = cfg.to_str().unwrap();
+    for args in [
+        vec!["run"],
+        vec!["run", c, "--shard", "3/3"],
+        vec!["run", c, "--shard", "x"],
+        vec!["run", c, "--threads", "0"],
+        vec!["frobnicate"],
+        vec!["run", "/nonexistent/config.toml"],
+        vec!["inspect", "/nonexistent/dir"],
+    ] {
+        let o = stickslip(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+    }
+    for args in [
+        vec!["--help"],
+        vec!["run", "--help"],
+        vec!["plan", "--help"],
+        vec!["inspect", "--help"],
+    ] {
+        let o = stickslip(&args);
+        assert_eq!(o.status.code(), Some(0));
+        assert!(stdout(&o).contains("Usage"));
+    }
+}
