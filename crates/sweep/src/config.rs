@@ -960,3 +960,115 @@ fn quoted(items: &[&str]) -> String {
         .collect::<Vec<_>>()
         .join(", ")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plan(text: &str) -> Result<Plan, ConfigError> {
+        Plan::from_str(Path::new("t.toml"), text)
+    }
+
+    /// `check(config, line, key path)`: the config is refused at that line and key.
+    fn check(text: &str, line: usize, path: &str) {
+        let e = plan(text).expect_err(text);
+        assert_eq!((e.line, e.path.as_str()), (line, path), "{e}");
+        assert!(e.to_string().starts_with(&format!("t.toml:{line}:")), "{e}");
+    }
+
+    #[test]
+    fn defaults_are_the_papers_and_one_job() {
+        let p = plan("kind = \"eigen\"\n").unwrap();
+        assert_eq!(p.grid.total, 1);
+        assert_eq!(p.grid.point(0), Params::paper());
+        assert_eq!(p.task, Task::Eigen(eigen::Settings::default()));
+        assert_eq!(p.output, OutputOptions::default());
+    }
+
+    #[test]
+    fn integers_are_numbers_and_axes_keep_the_parameter_order() {
+        let p =
+            plan("kind = \"points\"\n[params]\nn0 = 2\n[grid]\nt1 = [1, 2]\nkc1 = 3\n").unwrap();
+        assert_eq!(p.grid.base.n0, 2.0);
+        let names: Vec<_> = p.grid.varied().collect();
+        assert_eq!(names, ["kc1", "t1"], "PARAM_NAMES order, not file order");
+        assert_eq!(p.grid.total, 2);
+        assert_eq!((p.grid.point(1).kc1, p.grid.point(1).t1), (3.0, 2.0));
+    }
+
+    #[test]
+    fn logspace_takes_values_not_exponents() {
+        let p = plan("kind = \"points\"\n[grid]\nvs = { logspace = [0.01, 1, 3] }\n").unwrap();
+        let v: Vec<f64> = (0..3).map(|i| p.grid.point(i).vs).collect();
+        assert_eq!(v[0], 0.01);
+        assert!((v[1] - 0.1).abs() < 1e-15);
+        assert_eq!(v[2], 1.0);
+    }
+
+    #[test]
+    fn zips_are_one_dimension_after_the_axes() {
+        let p = plan(
+            "kind = \"points\"\n[grid]\nkc1 = [0, 1]\n[[grid.zip]]\nvb = [0.1, 0.2, 0.3]\nn0 = [1, 2, 3]\n",
+        )
+        .unwrap();
+        assert_eq!(p.grid.total, 6);
+        let q = p.grid.point(4);
+        assert_eq!((q.kc1, q.vb, q.n0), (1.0, 0.2, 2.0));
+    }
+
+    #[test]
+    fn the_hash_ignores_comments_and_layout_but_not_values() {
+        let a = plan("kind = \"eigen\"\n[grid]\nkc1 = [1, 2]\n")
+            .unwrap()
+            .hash;
+        let b = plan("# hi\nkind   = \"eigen\"\n\n[grid]\nkc1 = [ 1, 2 ] # gains\n")
+            .unwrap()
+            .hash;
+        let c = plan("kind = \"eigen\"\n[grid]\nkc1 = [1, 3]\n")
+            .unwrap()
+            .hash;
+        assert_eq!(a, b);
+        assert_ne!(a, c);
+    }
+
+    #[test]
+    fn schedules_are_sorted_changes_of_named_parameters() {
+        let p = plan(
+            "kind = \"simulate\"\n[simulate]\nt_end = 100\n[[simulate.schedule]]\nt = 10\nkc1 = 2\nt1 = 0.5\n[[simulate.schedule]]\nt = 10\nkc1 = 3\n",
+        )
+        .unwrap();
+        let Task::Simulate(s) = p.task else {
+            panic!("kind")
+        };
+        assert_eq!(
+            s.schedule,
+            vec![(10.0, "kc1", 2.0), (10.0, "t1", 0.5), (10.0, "kc1", 3.0)]
+        );
+        assert_eq!(s.settle, 80.0, "default settle inside a short run");
+    }
+
+    #[test]
+    fn errors_name_line_and_key() {
+        check("kind = \"eigen\"\n[grid]\nkc1 = []\n", 3, "grid.kc1");
+        check("kind = \"eigen\"\n\n[params]\nmu_k = 0\n", 4, "params.mu_k");
+        check(
+            "kind = \"eigen\"\n[[grid.zip]]\nkc1 = [1]\nt1 = [1, 2]\n",
+            4,
+            "grid.zip[0].t1",
+        );
+        check(
+            "kind = \"simulate\"\n[simulate]\nt_end = inf\n",
+            3,
+            "simulate.t_end",
+        );
+        check("kind = \"eigen\"\nbogus = 1\n", 2, "<toml>");
+        check("kind = \"eigen\"\n[[grid.zip]]\n", 2, "grid.zip[0]");
+    }
+
+    #[test]
+    fn columns_count_characters_not_bytes() {
+        let e = plan("kind = \"eigen\"\n# σ0 …\n[params]\nσ = 1\n").expect_err("unknown key");
+        assert_eq!(e.line, 4);
+        assert_eq!(e.column, 1);
+    }
+}
