@@ -44,6 +44,7 @@ pub fn columns() -> Vec<Column> {
 }
 
 /// One row per crossing; one row with null `vb_crit` when there is none.
+#[allow(clippy::needless_update)] // forward-compatible with fields the model adds
 pub fn run(s: &Settings, job_id: u64, p: &Params) -> JobOutput {
     let opts = CriticalVelocityOptions {
         vb_min: s.vb_min,
@@ -51,6 +52,8 @@ pub fn run(s: &Settings, job_id: u64, p: &Params) -> JobOutput {
         points: s.points,
         tol: s.tol,
         spectral: s.spectral.options(),
+        // fields the model may add keep their defaults
+        ..Default::default()
     };
     match critical_velocities(p, &opts) {
         Ok(list) if list.is_empty() => JobOutput::single(

@@ -30,11 +30,14 @@ impl Default for Settings {
 
 impl Settings {
     /// The model's options.
+    #[allow(clippy::needless_update)] // forward-compatible with fields the model adds
     pub fn options(&self) -> SpectralOptions {
         SpectralOptions {
             nodes: self.nodes,
             tol: self.tol,
             max_nodes: self.max_nodes,
+            // fields the model may add keep their defaults
+            ..Default::default()
         }
     }
 

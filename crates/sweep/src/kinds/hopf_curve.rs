@@ -42,12 +42,15 @@ pub fn columns() -> Vec<Column> {
 }
 
 /// One row per curve sample; a point without curves gives one row with null `branch`.
+#[allow(clippy::needless_update)] // forward-compatible with fields the model adds
 pub fn run(s: &Settings, job_id: u64, p: &Params) -> JobOutput {
     let opts = HopfCurveOptions {
         t1_max: s.t1_max,
         kc1_max: s.kc1_max,
         samples: s.samples,
         spectral: s.spectral.options(),
+        // fields the model may add keep their defaults
+        ..Default::default()
     };
     match hopf_curves(p, &opts) {
         Ok(points) if points.is_empty() => JobOutput::single(

@@ -68,6 +68,7 @@ pub(crate) struct Run {
 }
 
 impl Settings {
+    #[allow(clippy::needless_update)] // forward-compatible with fields the model adds
     fn options(&self, initial: InitialHistory, with_series: bool) -> SimulationOptions {
         SimulationOptions {
             t_end: self.t_end,
@@ -87,6 +88,8 @@ impl Settings {
                 None
             },
             initial,
+            // fields the model may add keep their defaults
+            ..Default::default()
         }
     }
 
