@@ -297,12 +297,14 @@ fn report(c: &Counters, stop: &AtomicBool, total: u64, resumed: u64) {
     if std::io::stderr().is_terminal() {
         let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
         let style = ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} jobs  {per_sec}  ETA {eta}  {msg}",
+            "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} jobs  {prefix}  ETA {eta}  {msg}",
         )
         .unwrap_or_else(|_| ProgressStyle::default_bar());
         bar.set_style(style);
         while !stop.load(Ordering::Relaxed) {
-            bar.set_position(c.done.load(Ordering::Relaxed));
+            let d = c.done.load(Ordering::Relaxed);
+            bar.set_position(d);
+            bar.set_prefix(format!("{:.1} jobs/s", d as f64 / t0.elapsed().as_secs_f64().max(1e-9)));
             let f = c.failed.load(Ordering::Relaxed);
             if f > 0 {
                 bar.set_message(format!("{f} failed"));
