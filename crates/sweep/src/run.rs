@@ -304,12 +304,15 @@ fn report(c: &Counters, stop: &AtomicBool, total: u64, resumed: u64) {
         while !stop.load(Ordering::Relaxed) {
             let d = c.done.load(Ordering::Relaxed);
             bar.set_position(d);
-            bar.set_prefix(format!("{:.1} jobs/s", d as f64 / t0.elapsed().as_secs_f64().max(1e-9)));
+            bar.set_prefix(format!(
+                "{:.1} jobs/s",
+                d as f64 / t0.elapsed().as_secs_f64().max(1e-9)
+            ));
             let f = c.failed.load(Ordering::Relaxed);
             if f > 0 {
                 bar.set_message(format!("{f} failed"));
             }
-            std::thread::sleep(Duration::from_millis(100));
+            std::thread::sleep(Duration::from_millis(20));
         }
         bar.set_position(c.done.load(Ordering::Relaxed));
         bar.finish_and_clear();
@@ -317,7 +320,7 @@ fn report(c: &Counters, stop: &AtomicBool, total: u64, resumed: u64) {
         let every = Duration::from_secs(10);
         let mut next = every;
         while !stop.load(Ordering::Relaxed) {
-            std::thread::sleep(Duration::from_millis(100));
+            std::thread::sleep(Duration::from_millis(20));
             let el = t0.elapsed();
             if el >= next {
                 next += every;

@@ -140,6 +140,7 @@ fn summarise(sim: Simulation) -> Run {
         Cell::U64(Some(sim.steps)),
         Cell::U64(Some(sim.rejected)),
         Cell::U64(Some(sim.rhs_evals)),
+        Cell::U64(Some(sim.jac_evals)),
     ];
     let message = if ok {
         String::new()
@@ -155,7 +156,7 @@ fn summarise(sim: Simulation) -> Run {
     }
 }
 
-/// amplitude … steps, rejected, rhs_evals.
+/// amplitude … steps, rejected, rhs_evals, jac_evals.
 pub fn columns() -> Vec<Column> {
     use DataType::*;
     vec![
@@ -172,6 +173,7 @@ pub fn columns() -> Vec<Column> {
         Column::new("steps", U64),
         Column::new("rejected", U64),
         Column::new("rhs_evals", U64),
+        Column::new("jac_evals", U64),
     ]
 }
 
