@@ -1,0 +1,5 @@
+//! End-to-end tests of the `stickslip` binary (the debug build, tiny configs).
+
+mod bad_configs;
+mod datasets;
+mod util;
