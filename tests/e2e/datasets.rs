@@ -360,3 +360,76 @@ fn failing_jobs_become_rows_and_exit_1() {
         assert_eq!(r[t.col("amplitude")], "null");
     }
 }
+
+/// Two kinds agree through the datasets (an independent route): just below and above each
+/// critical velocity found by `critical_velocity`, `eigen` reports the stability change in the
+/// direction the `crossing` column names.
+#[test]
+fn eigen_rows_confirm_the_critical_velocities() {
+    let d = scratch("routes");
+    let crit = write_config(
+        &d,
+        "crit.toml",
+        "kind = \"critical_velocity\"\n[params]\nkc1 = 4.0\nt1 = 0.75\n\
+         [critical_velocity]\nvb_min = 0.01\nvb_max = 0.6\npoints = 40\n",
+    );
+    let out = d.join("crit");
+    let o = stickslip(&[
+        "run",
+        crit.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let t = read(&out);
+    let (v, c) = (t.col("vb_crit"), t.col("crossing"));
+    let hits: Vec<(f64, String)> = t
+        .rows
+        .iter()
+        .filter(|r| r[v] != "null")
+        .map(|r| (r[v].parse().unwrap(), r[c].clone()))
+        .collect();
+    assert!(
+        !hits.is_empty(),
+        "kc1 = 4, t1 = 0.75 has Hopf points in vb: {:?}",
+        t.rows
+    );
+    let vbs: Vec<String> = hits
+        .iter()
+        .flat_map(|(vc, _)| [vc * 0.99, vc * 1.01])
+        .map(|x| format!("{x:e}"))
+        .collect();
+    let eig = write_config(
+        &d,
+        "eig.toml",
+        &format!(
+            "kind = \"eigen\"\n[params]\nkc1 = 4.0\nt1 = 0.75\n[grid]\nvb = [{}]\n",
+            vbs.join(", ")
+        ),
+    );
+    let out = d.join("eig");
+    let o = stickslip(&[
+        "run",
+        eig.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let e = read(&out);
+    let s = e.col("stable");
+    for (k, (vc, crossing)) in hits.iter().enumerate() {
+        let (below, above) = (&e.rows[2 * k][s], &e.rows[2 * k + 1][s]);
+        let expect = if crossing == "destabilising" {
+            ("true", "false")
+        } else {
+            ("false", "true")
+        };
+        assert_eq!(
+            (below.as_str(), above.as_str()),
+            expect,
+            "around vb_crit = {vc} ({crossing})"
+        );
+    }
+}
