@@ -89,6 +89,10 @@ def main(root: Path):
             ts = pl.read_parquet(str(d / "timeseries" / "*.parquet"))
             check(ts.columns == ["job_id", "tau", "x", "u", "z"], "timeseries columns")
             check(set(ts["job_id"].unique().to_list()) <= set(range(jobs)), "timeseries job ids")
+            seg = duckdb.sql(f"SELECT segment, t_start, t_end, kc1 FROM read_parquet('{d}/segments/*.parquet') ORDER BY job_id, segment").fetchall()
+            check(len(seg) == 2 * ok.height, f"segments: two stretches per ok job, got {seg}")
+            check(all((s, a, b, k) in ((0, 0.0, 20.0, 0.0), (0, 0.0, 20.0, 5.0), (1, 20.0, 40.0, 2.0)) for s, a, b, k in seg),
+                  f"segments: stretches and the gain in force, got {seg}")
         if kind == "continuation":
             counts = duckdb.sql(
                 f"SELECT direction, count(*) FROM read_parquet('{glob}') GROUP BY 1 ORDER BY 1"

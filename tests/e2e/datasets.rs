@@ -103,6 +103,24 @@ fn smoke_configs_run_and_read_back() {
             let ts = read(&out.join("timeseries"));
             assert_eq!(ts.columns, ["job_id", "tau", "x", "u", "z"]);
             assert!(ts.job_ids().iter().all(|id| ids.contains(id)));
+            let seg = read(&out.join("segments"));
+            for c in COMMON
+                .iter()
+                .chain(&["segment", "t_start", "t_end", "amplitude", "decayed"])
+            {
+                seg.col(c);
+            }
+            // the schedule switches kc1 to 2 at t = 20: ok runs have two stretches
+            let ok_jobs = t.rows.iter().filter(|r| r[s] == "ok").count();
+            assert_eq!(seg.rows.len(), 2 * ok_jobs);
+            for r in &seg.rows {
+                let later = r[seg.col("segment")] == "1";
+                assert_eq!(
+                    r[seg.col("kc1")] == "2.0",
+                    later,
+                    "parameters in force: {r:?}"
+                );
+            }
         }
         let info = stdout(&stickslip(&["inspect", out.to_str().unwrap()]));
         assert!(info.contains(&format!("kind:     {kind}")), "{info}");

@@ -354,6 +354,13 @@ fn inspect(dir: &Path, show_config: bool, require_complete: bool) -> Result<u8, 
             scan.series.len()
         );
     }
+    if !scan.segments.is_empty() {
+        let n: u64 = scan.segments.iter().map(|p| p.rows).sum();
+        println!(
+            "segments/: {} parts, {n} segment summaries",
+            scan.segments.len()
+        );
+    }
     // shard coverage, for every shard count seen
     let mut counts: Vec<u64> = scan.parts.iter().map(|p| p.shard.1).collect();
     counts.sort();

@@ -212,6 +212,7 @@ struct RawSimulate {
     stick_tol: Option<Spanned<f64>>,
     perturbation: Option<Spanned<Vec<f64>>>,
     output_interval: Option<Spanned<f64>>,
+    segment_settle: Option<Spanned<f64>>,
     schedule: Vec<Spanned<RawChange>>,
 }
 
@@ -410,6 +411,13 @@ impl Ctx<'_> {
                     .and_then(|s| s.get_ref().output_interval.as_ref())
                 {
                     return Err(self.err(s.span(), "simulate.output_interval", "time series are not written for kind = \"continuation\"; use kind = \"simulate\""));
+                }
+                if let Some(s) = raw
+                    .simulate
+                    .as_ref()
+                    .and_then(|s| s.get_ref().segment_settle.as_ref())
+                {
+                    return Err(self.err(s.span(), "simulate.segment_settle", "segment summaries are not written for kind = \"continuation\"; use kind = \"simulate\""));
                 }
                 let (param, values) = self.continuation(raw.continuation.as_ref(), &raw.kind)?;
                 forbid(
@@ -831,6 +839,15 @@ impl Ctx<'_> {
             perturbation,
             output_interval,
             schedule,
+            segment_settle: match &r.segment_settle {
+                None => None,
+                Some(_) => Some(self.float(
+                    &r.segment_settle,
+                    "simulate.segment_settle",
+                    0.0,
+                    Check::NonNegative,
+                )?),
+            },
         })
     }
 

@@ -3,6 +3,7 @@
 //! ```text
 //! DIR/part-<start>-<end>.parquet              rows of jobs start..end (end exclusive, 12 digits)
 //! DIR/timeseries/part-<start>-<end>.parquet   time series of the same jobs (kinds that have one)
+//! DIR/segments/part-<start>-<end>.parquet     per-schedule-segment summaries (simulate)
 //! DIR/.tmp-part-<start>.parquet               a part being written (never read)
 //! ```
 //!
@@ -49,12 +50,15 @@ pub mod keys {
     pub const ROWS: &str = "stickslip.rows";
     /// Jobs of this part with a failed row.
     pub const FAILED_JOBS: &str = "stickslip.failed_jobs";
-    /// "rows" or "timeseries".
+    /// "rows", "timeseries" or "segments".
     pub const TABLE: &str = "stickslip.table";
 }
 
 /// Name of the time-series subdirectory.
 pub const TIMESERIES: &str = "timeseries";
+
+/// Name of the per-segment summary subdirectory.
+pub const SEGMENTS: &str = "segments";
 
 /// I/O and format errors of the dataset.
 #[derive(Debug, thiserror::Error)]
@@ -134,6 +138,8 @@ pub struct Scan {
     pub parts: Vec<PartInfo>,
     /// Complete time-series parts, by start.
     pub series: Vec<PartInfo>,
+    /// Complete segment-summary parts, by start.
+    pub segments: Vec<PartInfo>,
     /// Files named like parts whose footer could not be read or is not ours (path, why).
     pub invalid: Vec<(PathBuf, String)>,
     /// Temporary files of unfinished parts (main and time series).
@@ -219,8 +225,11 @@ pub fn scan(dir: &Path) -> Result<Scan, DatasetError> {
     scan_one(dir, &mut parts, &mut s)?;
     let mut series = Vec::new();
     scan_one(&dir.join(TIMESERIES), &mut series, &mut s)?;
+    let mut segments = Vec::new();
+    scan_one(&dir.join(SEGMENTS), &mut segments, &mut s)?;
     s.parts = parts;
     s.series = series;
+    s.segments = segments;
     Ok(s)
 }
 
@@ -329,6 +338,7 @@ pub struct PartWriter {
     meta: RunMeta,
     schema: SchemaRef,
     series: bool,
+    segments: Option<Vec<crate::table::Column>>,
     part_rows: usize,
     part_age: std::time::Duration,
     cur: Option<Current>,
@@ -345,6 +355,7 @@ struct Current {
     main: OpenFile,
     batch: RowBatcher,
     ts: Option<(OpenFile, SeriesBatcher, u64)>,
+    seg: Option<(OpenFile, RowBatcher, u64)>,
 }
 
 impl PartWriter {
@@ -353,6 +364,7 @@ impl PartWriter {
         dir: &Path,
         columns: &[crate::table::Column],
         series: bool,
+        segments: Option<Vec<crate::table::Column>>,
         meta: RunMeta,
         part_rows: usize,
         part_seconds: f64,
@@ -362,6 +374,7 @@ impl PartWriter {
             meta,
             schema: schema(columns),
             series,
+            segments,
             part_rows,
             part_age: std::time::Duration::from_secs_f64(part_seconds),
             cur: None,
@@ -390,6 +403,17 @@ impl PartWriter {
             } else {
                 None
             };
+            let seg = match &self.segments {
+                Some(cols) => {
+                    let d = self.dir.join(SEGMENTS);
+                    Some((
+                        open_writer(&d, out.job_id, schema(cols), &self.meta)?,
+                        RowBatcher::new(cols),
+                        0,
+                    ))
+                }
+                None => None,
+            };
             self.cur = Some(Current {
                 start: out.job_id,
                 next: out.job_id,
@@ -399,6 +423,7 @@ impl PartWriter {
                 main,
                 batch: RowBatcher::new(columns),
                 ts,
+                seg,
             });
         }
         let rg = self.meta.row_group_rows;
@@ -415,6 +440,15 @@ impl PartWriter {
         if let Some((f, b, n)) = c.ts.as_mut() {
             for s in &out.timeseries {
                 b.push(out.job_id, s);
+                *n += 1;
+                if b.len() >= rg {
+                    write(f, b.finish())?;
+                }
+            }
+        }
+        if let Some((f, b, n)) = c.seg.as_mut() {
+            for r in &out.segments {
+                b.push(out.job_id, r);
                 *n += 1;
                 if b.len() >= rg {
                     write(f, b.finish())?;
@@ -445,6 +479,13 @@ impl PartWriter {
             }
             let d = self.dir.join(TIMESERIES);
             close_writer(f, &d, c.start, c.next, n, 0, "timeseries", &self.meta)?;
+        }
+        if let Some((mut f, mut b, n)) = c.seg.take() {
+            if !b.is_empty() {
+                write(&mut f, b.finish())?;
+            }
+            let d = self.dir.join(SEGMENTS);
+            close_writer(f, &d, c.start, c.next, n, 0, "segments", &self.meta)?;
         }
         let p = close_writer(
             c.main, &self.dir, c.start, c.next, c.rows, c.failed, "rows", &self.meta,

@@ -6,7 +6,7 @@
 //! are written in job-id order, identical for any number of threads.
 
 use crate::config::Plan;
-use crate::dataset::{self, DatasetError, PartWriter, RunMeta, TIMESERIES, keys};
+use crate::dataset::{self, DatasetError, PartWriter, RunMeta, SEGMENTS, TIMESERIES, keys};
 use crate::grid::shard_range;
 use crate::table::JobOutput;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -127,6 +127,10 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary, RunError> {
     if series {
         mk(&dir.join(TIMESERIES))?;
     }
+    let segment_columns = plan.task.segment_columns();
+    if segment_columns.is_some() {
+        mk(&dir.join(SEGMENTS))?;
+    }
     let total = plan.grid.total;
     let (index, count) = opts.shard;
     let range = shard_range(total, index, count);
@@ -136,6 +140,7 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary, RunError> {
         .parts
         .iter()
         .chain(&scan.series)
+        .chain(&scan.segments)
         .find(|p| p.hash != plan.hash)
     {
         return Err(RunError::ConfigChanged {
@@ -173,7 +178,7 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary, RunError> {
             let _ = std::fs::remove_file(t);
         }
     }
-    for s in &scan.series {
+    for s in scan.series.iter().chain(&scan.segments) {
         let committed = scan
             .parts
             .iter()
@@ -221,6 +226,7 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary, RunError> {
         dir,
         &columns,
         series,
+        segment_columns,
         meta,
         plan.output.part_rows,
         plan.output.part_seconds,

@@ -79,6 +79,8 @@ pub struct JobOutput {
     pub rows: Vec<Row>,
     /// Sampled (τ, x, u, z), for kinds with a time series.
     pub timeseries: Vec<[f64; 4]>,
+    /// Rows of the `segments/` table (per-segment summaries of a schedule).
+    pub segments: Vec<Row>,
 }
 
 impl JobOutput {
@@ -88,6 +90,7 @@ impl JobOutput {
             job_id,
             rows: Vec::new(),
             timeseries: Vec::new(),
+            segments: Vec::new(),
         }
     }
 

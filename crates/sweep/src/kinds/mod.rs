@@ -90,6 +90,14 @@ impl Task {
         })
     }
 
+    /// Columns of the `segments/` table, for kinds that write one.
+    pub fn segment_columns(&self) -> Option<Vec<Column>> {
+        match self {
+            Task::Simulate(s) if s.segment_settle.is_some() => Some(simulate::segment_columns()),
+            _ => None,
+        }
+    }
+
     /// Rough work per job, in words, for `stickslip plan`.
     pub fn cost_per_job(&self) -> String {
         match self {

@@ -2,7 +2,7 @@
 //! optional piecewise-constant parameter schedule (the paper's Fig. 6), summarised over the
 //! window [settle, t_end], via `model::simulation::simulate`.
 
-use crate::table::{Cell, Column, DataType, JobOutput};
+use crate::table::{Cell, Column, DataType, JobOutput, Row};
 use model::Params;
 use model::simulation::{
     InitialHistory, Method, ScheduleChange, Simulation, SimulationOptions, simulate,
@@ -31,6 +31,9 @@ pub struct Settings {
     pub output_interval: Option<f64>,
     /// Parameter changes (time, name, value), sorted by time.
     pub schedule: Vec<(f64, &'static str, f64)>,
+    /// Summarise each stretch of constant parameters after this settling time into the
+    /// `segments/` table; `None` for none.
+    pub segment_settle: Option<f64>,
 }
 
 /// Method names accepted in configs.
@@ -54,6 +57,7 @@ impl Default for Settings {
             perturbation,
             output_interval: d.output_interval,
             schedule: Vec::new(),
+            segment_settle: None,
         }
     }
 }
@@ -65,6 +69,7 @@ pub(crate) struct Run {
     pub message: String,
     pub timeseries: Vec<[f64; 4]>,
     pub history: model::simulation::HistorySnapshot,
+    pub segments: Vec<Row>,
 }
 
 impl Settings {
@@ -88,6 +93,11 @@ impl Settings {
                 None
             },
             initial,
+            segment_settle: if with_series {
+                self.segment_settle
+            } else {
+                None
+            },
             // fields the model may add keep their defaults
             ..Default::default()
         }
@@ -122,11 +132,9 @@ impl Settings {
     }
 }
 
-fn summarise(sim: Simulation) -> Run {
-    let ok = sim.status.is_ok();
-    let s = &sim.summary;
+fn summary_cells(ok: bool, s: &model::simulation::Summary) -> Vec<Cell> {
     let g = |v: f64| Cell::F64(ok.then_some(v));
-    let cells = vec![
+    vec![
         g(s.amplitude),
         g(s.x_max),
         g(s.x_min),
@@ -136,12 +144,41 @@ fn summarise(sim: Simulation) -> Run {
         Cell::Bool(ok.then_some(s.stick)),
         g(s.stick_fraction),
         Cell::Bool(ok.then_some(s.decayed)),
+    ]
+}
+
+fn summarise(sim: Simulation) -> Run {
+    let ok = sim.status.is_ok();
+    let s = &sim.summary;
+    // per-segment summaries only of runs that finished
+    let segments = sim
+        .segments
+        .iter()
+        .filter(|_| ok)
+        .enumerate()
+        .map(|(k, seg)| {
+            let mut cells = vec![
+                Cell::U32(Some(k as u32)),
+                Cell::F64(Some(seg.t_start)),
+                Cell::F64(Some(seg.t_end)),
+            ];
+            cells.extend(summary_cells(true, &seg.summary));
+            Row {
+                params: seg.params.values(),
+                status: "ok",
+                message: String::new(),
+                cells,
+            }
+        })
+        .collect();
+    let mut cells = summary_cells(ok, s);
+    cells.extend([
         Cell::Str(Some(sim.method.clone())),
         Cell::U64(Some(sim.steps)),
         Cell::U64(Some(sim.rejected)),
         Cell::U64(Some(sim.rhs_evals)),
         Cell::U64(Some(sim.jac_evals)),
-    ];
+    ]);
     let message = if ok {
         String::new()
     } else {
@@ -153,6 +190,7 @@ fn summarise(sim: Simulation) -> Run {
         message,
         timeseries: sim.timeseries,
         history: sim.final_history,
+        segments,
     }
 }
 
@@ -183,5 +221,18 @@ pub fn run(s: &Settings, job_id: u64, p: &Params) -> JobOutput {
     let mut out = JobOutput::empty(job_id);
     out.push(p, r.status, r.message, r.cells);
     out.timeseries = r.timeseries;
+    out.segments = r.segments;
     out
+}
+
+/// Columns of the `segments/` table (after job_id, the parameters in force, status, message).
+pub fn segment_columns() -> Vec<Column> {
+    use DataType::*;
+    let mut c = vec![
+        Column::new("segment", U32),
+        Column::new("t_start", F64),
+        Column::new("t_end", F64),
+    ];
+    c.extend(columns().into_iter().take(9));
+    c
 }
