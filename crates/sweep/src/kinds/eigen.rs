@@ -4,7 +4,14 @@
 use super::{chart_failure, f};
 use crate::table::{Cell, Column, DataType, JobOutput};
 use model::Params;
-use model::charts::{SpectralOptions, point_stability};
+use model::charts::{ChartWorkspace, SpectralOptions, point_stability_with};
+use std::cell::RefCell;
+
+thread_local! {
+    /// Scratch of the spectral method, one per worker thread: the hot loop does not allocate it
+    /// per job.
+    static WORKSPACE: RefCell<ChartWorkspace> = RefCell::new(ChartWorkspace::new());
+}
 
 /// Spectral accuracy settings (`[eigen]`, `[critical_velocity.spectral]`, `[hopf_curve.spectral]`).
 #[derive(Clone, Debug, PartialEq)]
@@ -67,7 +74,8 @@ pub fn columns() -> Vec<Column> {
 
 /// One row.
 pub fn run(s: &Settings, job_id: u64, p: &Params) -> JobOutput {
-    match point_stability(p, &s.options()) {
+    let result = WORKSPACE.with(|ws| point_stability_with(p, &s.options(), &mut ws.borrow_mut()));
+    match result {
         Ok(r) => {
             let root = |k: usize| r.roots.get(k).copied();
             let re = |k: usize| Cell::F64(root(k).map(|z| z.re));
