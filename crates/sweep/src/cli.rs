@@ -51,7 +51,9 @@ pub enum Command {
         #[arg(required = true)]
         configs: Vec<PathBuf>,
     },
-    /// Describe a dataset: schema, rows, status counts, provenance, shard coverage.
+    /// Describe a dataset: schema, rows, status counts, provenance, shard coverage, and the
+    /// commands that finish the missing shards (alias: `status`).
+    #[command(visible_alias = "status")]
     Inspect {
         /// Dataset directory.
         dir: PathBuf,
@@ -288,6 +290,31 @@ fn print_plan(plan: &Plan) {
     println!();
 }
 
+/// The commands that finish exactly the incomplete shards `todo` of `n`: a SLURM array over
+/// their indices (scripts/slurm/sweep-array.sbatch, one shard per task), or one run each.
+fn print_resubmit(config: &str, dir: &Path, n: u64, todo: &[u64]) {
+    let list: Vec<String> = todo.iter().map(u64::to_string).collect();
+    println!(
+        "  {} of {n} shards incomplete; resubmit exactly those:",
+        todo.len()
+    );
+    println!(
+        "    sbatch --array={} scripts/slurm/sweep-array.sbatch {config} {} {n}",
+        list.join(","),
+        dir.display()
+    );
+    println!("  or run them here (--resume keeps every complete part):");
+    for i in todo.iter().take(3) {
+        println!(
+            "    stickslip run {config} --out {} --resume --shard {i}/{n}",
+            dir.display()
+        );
+    }
+    if todo.len() > 3 {
+        println!("    … ({} more)", todo.len() - 3);
+    }
+}
+
 fn inspect(dir: &Path, show_config: bool, require_complete: bool) -> Result<u8, CliError> {
     if !dir.is_dir() {
         return Err(CliError::Usage(format!(
@@ -367,6 +394,7 @@ fn inspect(dir: &Path, show_config: bool, require_complete: bool) -> Result<u8, 
     counts.dedup();
     for n in counts {
         println!("shards of {n}:");
+        let mut incomplete = Vec::new();
         for i in 0..n {
             let r = shard_range(total, i, n);
             let got = dataset::overlap(r, &covered);
@@ -383,6 +411,12 @@ fn inspect(dir: &Path, show_config: bool, require_complete: bool) -> Result<u8, 
                 r.1,
                 r.1 - r.0
             );
+            if state != "complete" {
+                incomplete.push(i);
+            }
+        }
+        if !incomplete.is_empty() {
+            print_resubmit(&m(keys::CONFIG_FILE), dir, n, &incomplete);
         }
     }
     let gaps = dataset::missing((0, total), &covered);
