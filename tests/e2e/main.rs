@@ -2,4 +2,5 @@
 
 mod bad_configs;
 mod datasets;
+mod plots;
 mod util;

@@ -75,6 +75,8 @@ pub enum SeriesStyle {
     HollowPoints,
     /// Crosses (e.g. Hopf points).
     Crosses,
+    /// A thin, pale polyline (context, e.g. the parts of a curve off the boundary).
+    Faint,
 }
 
 /// One data series of an [`XyChart`].
@@ -152,9 +154,25 @@ pub struct Note {
     pub text: String,
 }
 
+/// Where a chart's legend sits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Corner {
+    /// Top right (the default).
+    #[default]
+    UpperRight,
+    /// Top left.
+    UpperLeft,
+    /// Bottom right.
+    LowerRight,
+    /// Bottom left.
+    LowerLeft,
+}
+
 /// A line/point chart.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct XyChart {
+    /// Legend corner.
+    pub legend: Corner,
     /// Panel title.
     pub title: String,
     /// x-axis label.
@@ -207,15 +225,17 @@ pub enum Panel {
     Heatmap(Heatmap),
 }
 
-/// One or more panels side by side.
+/// One or more panels, in rows of `columns` panels.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Figure {
-    /// Panels, left to right.
+    /// Panels, left to right, then top to bottom.
     pub panels: Vec<Panel>,
     /// Width in pixels of one panel.
     pub panel_width: u32,
-    /// Height in pixels.
+    /// Height in pixels of one row of panels.
     pub height: u32,
+    /// Panels per row; 0 puts them all in one row.
+    pub columns: usize,
 }
 
 impl Figure {
@@ -225,6 +245,7 @@ impl Figure {
             panels: vec![panel],
             panel_width: 900,
             height: 600,
+            columns: 0,
         }
     }
 
@@ -234,7 +255,29 @@ impl Figure {
             panels,
             panel_width: 700,
             height: 560,
+            columns: 0,
         }
+    }
+
+    /// Panels in a grid of `columns` per row, 520 × 400 pixels each.
+    pub fn grid(panels: Vec<Panel>, columns: usize) -> Self {
+        Self {
+            panels,
+            panel_width: 520,
+            height: 400,
+            columns: columns.max(1),
+        }
+    }
+
+    /// (rows, columns) of the layout.
+    pub fn layout(&self) -> (usize, usize) {
+        let n = self.panels.len().max(1);
+        let cols = if self.columns == 0 {
+            n
+        } else {
+            self.columns.min(n)
+        };
+        (n.div_ceil(cols), cols)
     }
 }
 
@@ -274,8 +317,8 @@ pub fn render(fig: &Figure, path: &Path) -> Result<(), FigureError> {
         .extension()
         .and_then(|e| e.to_str())
         .map(|e| e.to_ascii_lowercase());
-    let n = fig.panels.len().max(1) as u32;
-    let size = (fig.panel_width * n, fig.height);
+    let (rows, cols) = fig.layout();
+    let size = (fig.panel_width * cols as u32, fig.height * rows as u32);
     let shown = path.display().to_string();
     let backend_err = |e: String| FigureError::Backend {
         path: shown.clone(),
@@ -301,7 +344,7 @@ fn draw_panels<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
 ) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let areas = root.split_evenly((1, fig.panels.len().max(1)));
+    let areas = root.split_evenly(fig.layout());
     for (panel, area) in fig.panels.iter().zip(areas.iter()) {
         match panel {
             Panel::Xy(c) => draw_xy(c, area)?,
@@ -395,14 +438,44 @@ fn draw_xy<DB: DrawingBackend>(c: &XyChart, area: &DrawingArea<DB, Shift>) -> Re
         let color = palette(s.color);
         let label = s.label.clone();
         labelled |= label.is_some();
-        let legend = move |(x, y): (i32, i32)| {
-            PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
+        let style = s.style;
+        let legend = move |(x, y): (i32, i32)| -> DynElement<'static, DB, (i32, i32)> {
+            match style {
+                SeriesStyle::Points => Circle::new((x + 10, y), 4, color.filled()).into_dyn(),
+                SeriesStyle::HollowPoints => {
+                    Circle::new((x + 10, y), 4, color.stroke_width(2)).into_dyn()
+                }
+                SeriesStyle::Crosses => {
+                    Cross::new((x + 10, y), 6, color.stroke_width(2)).into_dyn()
+                }
+                SeriesStyle::Dashed => PathElement::new(
+                    vec![
+                        (x, y),
+                        (x + 6, y),
+                        (x + 7, y),
+                        (x + 13, y),
+                        (x + 14, y),
+                        (x + 20, y),
+                    ],
+                    color.stroke_width(2),
+                )
+                .into_dyn(),
+                SeriesStyle::Faint => {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.mix(0.4).stroke_width(1))
+                        .into_dyn()
+                }
+                SeriesStyle::Line => {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)).into_dyn()
+                }
+            }
         };
         match s.style {
-            SeriesStyle::Line | SeriesStyle::Dashed => {
+            SeriesStyle::Line | SeriesStyle::Dashed | SeriesStyle::Faint => {
                 for (k, run) in runs(&s.points).into_iter().enumerate() {
                     let anno = if s.style == SeriesStyle::Line {
                         chart.draw_series(LineSeries::new(run, color.stroke_width(2)))
+                    } else if s.style == SeriesStyle::Faint {
+                        chart.draw_series(LineSeries::new(run, color.mix(0.4).stroke_width(1)))
                     } else {
                         chart.draw_series(DashedLineSeries::new(run, 8, 5, color.stroke_width(2)))
                     }
@@ -413,7 +486,6 @@ fn draw_xy<DB: DrawingBackend>(c: &XyChart, area: &DrawingArea<DB, Shift>) -> Re
                 }
             }
             SeriesStyle::Points | SeriesStyle::HollowPoints | SeriesStyle::Crosses => {
-                let style = s.style;
                 let pts = s
                     .points
                     .iter()
@@ -451,7 +523,12 @@ fn draw_xy<DB: DrawingBackend>(c: &XyChart, area: &DrawingArea<DB, Shift>) -> Re
             .label_font((FONT, 15))
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
+            .position(match c.legend {
+                Corner::UpperRight => SeriesLabelPosition::UpperRight,
+                Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
+                Corner::LowerRight => SeriesLabelPosition::LowerRight,
+                Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
+            })
             .draw()
             .map_err(|e| e.to_string())?;
     }

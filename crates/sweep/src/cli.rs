@@ -1,4 +1,4 @@
-//! The command line of `stickslip`: `run`, `plan`, `inspect`.
+//! The command line of `stickslip`: `run`, `plan`, `inspect`, `plot`.
 
 use crate::config::{ConfigError, Plan};
 use crate::dataset::{self, keys};
@@ -62,6 +62,18 @@ pub enum Command {
         #[arg(long)]
         require_complete: bool,
     },
+    /// Draw the figure that fits a dataset's kind (see docs/reproduction.md).
+    Plot {
+        /// Dataset directory.
+        dir: PathBuf,
+        /// Output image, .png or .svg [default: DIR/plot.png].
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// A second dataset: an `eigen` grid for hopf_curve (shades the stable region), a
+        /// `critical_velocity` dataset for continuation (marks the Hopf points).
+        #[arg(long, value_name = "DIR2")]
+        with: Option<PathBuf>,
+    },
 }
 
 fn parse_shard(s: &str) -> Result<(u64, u64), String> {
@@ -123,6 +135,9 @@ pub enum CliError {
     /// The dataset could not be read.
     #[error(transparent)]
     Dataset(#[from] dataset::DatasetError),
+    /// The dataset could not be plotted.
+    #[error(transparent)]
+    Plot(#[from] crate::plot::PlotError),
 }
 
 impl CliError {
@@ -211,6 +226,11 @@ pub fn main_with(cli: Cli) -> Result<u8, CliError> {
             config,
             require_complete,
         } => inspect(&dir, config, require_complete),
+        Command::Plot { dir, out, with } => {
+            let written = crate::plot::plot(&dir, out.as_deref(), with.as_deref())?;
+            eprintln!("stickslip: wrote {}", written.display());
+            Ok(0)
+        }
     }
 }
 

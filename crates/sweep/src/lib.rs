@@ -24,5 +24,6 @@ pub mod config;
 pub mod dataset;
 pub mod grid;
 pub mod kinds;
+pub mod plot;
 pub mod run;
 pub mod table;
