@@ -410,7 +410,7 @@ fn draw_xy<DB: DrawingBackend>(c: &XyChart, area: &DrawingArea<DB, Shift>) -> Re
         .y_desc(&c.y_label)
         .label_style((FONT, 15))
         .axis_desc_style((FONT, 18))
-        .light_line_style(RGBColor(235, 235, 235))
+        .light_line_style(WHITE)
         .draw()
         .map_err(|e| e.to_string())?;
     for b in &c.bands {

@@ -92,8 +92,12 @@ pub fn figure(t: &Table, with: Option<&Table>) -> Result<Figure, PlotError> {
                 .zip(&per_t1)
                 .map(|(&tt, c)| (tt, c.get(r).map_or(f64::NAN, |x| x.0)))
                 .collect();
-            let s = Series::line(&format!("K_c1 = {}", num(k)), pts, g);
+            let s = Series::line(&format!("K_c1 = {}", num(k)), pts.clone(), g);
             series.push(if r == 0 { s } else { s.unlabelled() });
+            if t1s.len() < 10 {
+                // too few delays for a line to show: mark the points too
+                series.push(Series::points("", pts, g).unlabelled());
+            }
         }
         let e = edges(&t1s);
         for (j, c) in per_t1.iter().enumerate() {

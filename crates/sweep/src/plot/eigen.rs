@@ -91,7 +91,7 @@ pub fn figure(t: &Table, with: Option<&Table>) -> Result<Figure, PlotError> {
             varied.join(", ")
         )
     } else {
-        format!("Rightmost root: stable where re1 < 0 (blue)")
+        "Rightmost root: stable where re1 < 0 (blue)".to_string()
     };
     Ok(Figure::single(Panel::Heatmap(Heatmap {
         title,

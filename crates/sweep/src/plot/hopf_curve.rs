@@ -20,11 +20,14 @@ const LABELLED: [(&str, &str); 9] = [
     ("vs", "v_s"),
 ];
 
+/// One Hopf curve: its delay branch and samples (t1, kc1, on_boundary), in row order.
+type Curve = (f64, Vec<(f64, f64, bool)>);
+
 struct Job {
     id: f64,
     params: Vec<f64>,
     /// (branch, points with on_boundary)
-    curves: Vec<(f64, Vec<(f64, f64, bool)>)>,
+    curves: Vec<Curve>,
 }
 
 /// The figure.

@@ -108,7 +108,8 @@ pub fn figure(t: &Table, with: Option<&Table>) -> Result<Figure, PlotError> {
                 .unwrap_or_default()
         } else {
             let (_, name, v) = schedule[k - 1];
-            format!("{name} = {}", num(v))
+            let sym = super::eigen::symbol(name).split(' ').next().unwrap_or(name);
+            format!("{sym} = {}", num(v))
         };
         phase.push(
             Series::line(&format!("{what}, τ ∈ [{}, {}]", num(from), num(b)), pts, k)
