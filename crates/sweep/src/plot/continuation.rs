@@ -68,18 +68,23 @@ pub fn figure(t: &Table, with: Option<&Table>) -> Result<Figure, PlotError> {
         series.push(Series::points("pure slip", vec![], 6).with_style(SeriesStyle::HollowPoints));
         // Hopf points
         let (hopf, how): (Vec<(f64, f64)>, &str) = match &hopf_cv {
-            Some((ck, ct, cvb, cok)) => (
-                (0..ck.len())
-                    .filter(|&i| {
-                        cok[i]
-                            && cvb[i].is_finite()
-                            && (ck[i] - k).abs() <= 1e-12 * k.abs().max(1.0)
-                            && (ct[i] - tt).abs() <= 1e-12 * tt.abs().max(1.0)
-                    })
-                    .map(|i| (cvb[i], 0.0))
-                    .collect(),
-                "Hopf point (linear)",
-            ),
+            Some((ck, ct, cvb, cok)) => {
+                // the delay of the critical_velocity grid nearest to this T1
+                let same_k = |i: usize| (ck[i] - k).abs() <= 1e-12 * k.abs().max(1.0);
+                let near = (0..ck.len())
+                    .filter(|&i| same_k(i) && ct[i].is_finite())
+                    .map(|i| ct[i])
+                    .min_by(|a, b| (a - tt).abs().total_cmp(&(b - tt).abs()));
+                let pts: Vec<(f64, f64)> = match near {
+                    Some(t_near) if (t_near - tt).abs() <= 0.02 * tt.abs().max(1.0) => (0..ck
+                        .len())
+                        .filter(|&i| same_k(i) && ct[i] == t_near && cok[i] && cvb[i].is_finite())
+                        .map(|i| (cvb[i], 0.0))
+                        .collect(),
+                    _ => Vec::new(),
+                };
+                (pts, "Hopf point (linear)")
+            }
             None => {
                 let mut r: Vec<usize> = rows
                     .iter()
@@ -142,6 +147,12 @@ pub fn figure(t: &Table, with: Option<&Table>) -> Result<Figure, PlotError> {
     }
     Ok(match panels.len() {
         1 => Figure::single(panels.remove(0)),
-        n => Figure::grid(panels, if n <= 4 { n.min(2) } else { 4 }),
+        n => {
+            let mut f = Figure::grid(panels, if n <= 4 { n.min(2) } else { 4 });
+            if n > 4 {
+                (f.panel_width, f.height) = (430, 330);
+            }
+            f
+        }
     })
 }

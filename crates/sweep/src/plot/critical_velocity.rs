@@ -87,11 +87,14 @@ pub fn figure(t: &Table, with: Option<&Table>) -> Result<Figure, PlotError> {
             .collect();
         let ranks = per_t1.iter().map(Vec::len).max().unwrap_or(0);
         for r in 0..ranks {
-            let pts: Vec<(f64, f64)> = t1s
-                .iter()
-                .zip(&per_t1)
-                .map(|(&tt, c)| (tt, c.get(r).map_or(f64::NAN, |x| x.0)))
-                .collect();
+            // a rank's line breaks where the number of crossings changes (no false joins)
+            let mut pts: Vec<(f64, f64)> = Vec::new();
+            for (j, (&tt, c)) in t1s.iter().zip(&per_t1).enumerate() {
+                if j > 0 && per_t1[j - 1].len() != c.len() {
+                    pts.push((f64::NAN, f64::NAN));
+                }
+                pts.push((tt, c.get(r).map_or(f64::NAN, |x| x.0)));
+            }
             let s = Series::line(&format!("K_c1 = {}", num(k)), pts.clone(), g);
             series.push(if r == 0 { s } else { s.unlabelled() });
             if t1s.len() < 10 {
