@@ -270,7 +270,9 @@ fn print_plan(plan: &Plan) {
     println!("per job:  {}", plan.task.cost_per_job());
     let rows = match &plan.task {
         crate::kinds::Task::Continuation(c) => format!("{} rows", g.total * 2 * c.values.len()),
-        crate::kinds::Task::HopfCurve(_) | crate::kinds::Task::CriticalVelocity(_) => {
+        crate::kinds::Task::HopfCurve(_)
+        | crate::kinds::Task::CriticalVelocity(_)
+        | crate::kinds::Task::Criticality(_) => {
             format!("≥ {} rows (one per curve sample / crossing)", g.total)
         }
         _ => format!("{} rows", g.total),

@@ -5,7 +5,9 @@
 //! See `docs/config.md` for every key.
 
 use crate::grid::{Dimension, Grid, Values};
-use crate::kinds::{Task, continuation, critical_velocity, eigen, hopf_curve, simulate};
+use crate::kinds::{
+    Task, continuation, critical_velocity, criticality, eigen, hopf_curve, simulate,
+};
 use model::{PARAM_NAMES, Params};
 use serde::Deserialize;
 use std::ops::Range;
@@ -13,9 +15,10 @@ use std::path::{Path, PathBuf};
 use toml::Spanned;
 
 /// The kinds accepted by `kind = "..."`.
-pub const KINDS: [&str; 6] = [
+pub const KINDS: [&str; 7] = [
     "eigen",
     "critical_velocity",
+    "criticality",
     "hopf_curve",
     "simulate",
     "continuation",
@@ -162,6 +165,7 @@ struct RawConfig {
     grid: Option<Spanned<RawGrid>>,
     eigen: Option<Spanned<RawSpectral>>,
     critical_velocity: Option<Spanned<RawCritical>>,
+    criticality: Option<Spanned<RawCriticality>>,
     hopf_curve: Option<Spanned<RawHopf>>,
     simulate: Option<Spanned<RawSimulate>>,
     continuation: Option<Spanned<RawContinuation>>,
@@ -189,6 +193,26 @@ struct RawCritical {
     points: Option<Spanned<i64>>,
     tol: Option<Spanned<f64>>,
     spectral: Option<Spanned<RawSpectral>>,
+}
+
+#[derive(Deserialize, Default, Debug)]
+#[serde(deny_unknown_fields, default)]
+struct RawCriticality {
+    vb_min: Option<Spanned<f64>>,
+    vb_max: Option<Spanned<f64>>,
+    points: Option<Spanned<i64>>,
+    tol: Option<Spanned<f64>>,
+    spectral: Option<Spanned<RawSpectral>>,
+    degenerate_rel_tol: Option<Spanned<f64>>,
+}
+
+/// The vb-search keys shared by `[critical_velocity]` and `[criticality]`.
+struct VbSearch<'a> {
+    vb_min: &'a Option<Spanned<f64>>,
+    vb_max: &'a Option<Spanned<f64>>,
+    points: &'a Option<Spanned<i64>>,
+    tol: &'a Option<Spanned<f64>>,
+    spectral: Option<&'a Spanned<RawSpectral>>,
 }
 
 #[derive(Deserialize, Default, Debug)]
@@ -313,12 +337,17 @@ impl Ctx<'_> {
         }
         // sections that belong to other kinds
         type Section<'a> = (&'a str, Option<Range<usize>>, &'a [&'a str]);
-        let sections: [Section; 5] = [
+        let sections: [Section; 6] = [
             ("eigen", raw.eigen.as_ref().map(|s| s.span()), &["eigen"]),
             (
                 "critical_velocity",
                 raw.critical_velocity.as_ref().map(|s| s.span()),
                 &["critical_velocity"],
+            ),
+            (
+                "criticality",
+                raw.criticality.as_ref().map(|s| s.span()),
+                &["criticality"],
             ),
             (
                 "hopf_curve",
@@ -396,6 +425,13 @@ impl Ctx<'_> {
                     "it is searched over [critical_velocity] vb_min … vb_max",
                 )?;
                 Task::CriticalVelocity(self.critical(raw.critical_velocity.as_ref())?)
+            }
+            "criticality" => {
+                forbid(
+                    "vb",
+                    "the Hopf points are searched over [criticality] vb_min … vb_max",
+                )?;
+                Task::Criticality(self.criticality(raw.criticality.as_ref())?)
             }
             "hopf_curve" => {
                 forbid("kc1", "the curves are traced in the (t1, kc1) plane")?;
@@ -639,18 +675,58 @@ impl Ctx<'_> {
     }
 
     fn critical(&self, raw: Option<&Spanned<RawCritical>>) -> R<critical_velocity::Settings> {
-        let d = critical_velocity::Settings::default();
+        let Some(raw) = raw else {
+            return Ok(critical_velocity::Settings::default());
+        };
+        let r = raw.get_ref();
+        let keys = VbSearch {
+            vb_min: &r.vb_min,
+            vb_max: &r.vb_max,
+            points: &r.points,
+            tol: &r.tol,
+            spectral: r.spectral.as_ref(),
+        };
+        self.vb_search(&keys, raw.span(), "critical_velocity")
+    }
+
+    fn criticality(&self, raw: Option<&Spanned<RawCriticality>>) -> R<criticality::Settings> {
+        let d = criticality::Settings::default();
         let Some(raw) = raw else { return Ok(d) };
         let r = raw.get_ref();
+        let keys = VbSearch {
+            vb_min: &r.vb_min,
+            vb_max: &r.vb_max,
+            points: &r.points,
+            tol: &r.tol,
+            spectral: r.spectral.as_ref(),
+        };
+        Ok(criticality::Settings {
+            search: self.vb_search(&keys, raw.span(), "criticality")?,
+            degenerate_rel_tol: self.float(
+                &r.degenerate_rel_tol,
+                "criticality.degenerate_rel_tol",
+                d.degenerate_rel_tol,
+                Check::Positive,
+            )?,
+        })
+    }
+
+    fn vb_search(
+        &self,
+        r: &VbSearch,
+        span: Range<usize>,
+        section: &str,
+    ) -> R<critical_velocity::Settings> {
+        let d = critical_velocity::Settings::default();
         let vb_min = self.float(
-            &r.vb_min,
-            "critical_velocity.vb_min",
+            r.vb_min,
+            &format!("{section}.vb_min"),
             d.vb_min,
             Check::Positive,
         )?;
         let vb_max = self.float(
-            &r.vb_max,
-            "critical_velocity.vb_max",
+            r.vb_max,
+            &format!("{section}.vb_max"),
             d.vb_max,
             Check::Positive,
         )?;
@@ -659,10 +735,10 @@ impl Ctx<'_> {
                 .vb_max
                 .as_ref()
                 .or(r.vb_min.as_ref())
-                .map_or(raw.span(), |s| s.span());
+                .map_or(span, |s| s.span());
             return Err(self.err(
                 span,
-                "critical_velocity.vb_max",
+                &format!("{section}.vb_max"),
                 format!("vb_max = {vb_max} must be > vb_min = {vb_min}"),
             ));
         }
@@ -670,14 +746,14 @@ impl Ctx<'_> {
             vb_min,
             vb_max,
             points: self.int(
-                &r.points,
-                "critical_velocity.points",
+                r.points,
+                &format!("{section}.points"),
                 d.points as u64,
                 2,
                 1_000_000,
             )? as usize,
-            tol: self.float(&r.tol, "critical_velocity.tol", d.tol, Check::Positive)?,
-            spectral: self.spectral(r.spectral.as_ref(), "critical_velocity.spectral")?,
+            tol: self.float(r.tol, &format!("{section}.tol"), d.tol, Check::Positive)?,
+            spectral: self.spectral(r.spectral, &format!("{section}.spectral"))?,
         })
     }
 

@@ -3,11 +3,12 @@
 //! Each kind has a settings struct (validated from its config section), a column list, and a
 //! `run` that turns one parameter point into rows. Failures of the numerics become rows with a
 //! failure `status` and a `message`; a panic inside the numerics is caught and becomes a row
-//! with status `panic`. Adding a kind (e.g. a future `criticality`) means: a module here, a
+//! with status `panic`. Adding a kind means: a module here, a
 //! variant of [`Task`], one arm in [`Task::columns`] / [`Task::run`], and its config section.
 
 pub mod continuation;
 pub mod critical_velocity;
+pub mod criticality;
 pub mod eigen;
 pub mod hopf_curve;
 pub mod points;
@@ -25,6 +26,8 @@ pub enum Task {
     Eigen(eigen::Settings),
     /// Critical belt velocities.
     CriticalVelocity(critical_velocity::Settings),
+    /// First Lyapunov coefficient at every Hopf point in vb.
+    Criticality(criticality::Settings),
     /// Hopf curves in the (t1, kc1) plane.
     HopfCurve(hopf_curve::Settings),
     /// Nonlinear simulation with summaries.
@@ -40,6 +43,7 @@ impl Task {
             Task::Points => "points",
             Task::Eigen(_) => "eigen",
             Task::CriticalVelocity(_) => "critical_velocity",
+            Task::Criticality(_) => "criticality",
             Task::HopfCurve(_) => "hopf_curve",
             Task::Simulate(_) => "simulate",
             Task::Continuation(_) => "continuation",
@@ -52,6 +56,7 @@ impl Task {
             Task::Points => Vec::new(),
             Task::Eigen(_) => eigen::columns(),
             Task::CriticalVelocity(_) => critical_velocity::columns(),
+            Task::Criticality(_) => criticality::columns(),
             Task::HopfCurve(_) => hopf_curve::columns(),
             Task::Simulate(_) => simulate::columns(),
             Task::Continuation(_) => continuation::columns(),
@@ -70,6 +75,7 @@ impl Task {
             Task::Points => points::run(job_id, p),
             Task::Eigen(s) => eigen::run(s, job_id, p),
             Task::CriticalVelocity(s) => critical_velocity::run(s, job_id, p),
+            Task::Criticality(s) => criticality::run(s, job_id, p),
             Task::HopfCurve(s) => hopf_curve::run(s, job_id, p),
             Task::Simulate(s) => simulate::run(s, job_id, p),
             Task::Continuation(s) => continuation::run(s, job_id, p),
@@ -108,6 +114,12 @@ impl Task {
                 s.points + 20,
                 s.points,
                 s.spectral.describe_nodes()
+            ),
+            Task::Criticality(s) => format!(
+                "~{} spectral solves ({} bracketing points + refinement, {}) + 1 normal form per Hopf point",
+                s.search.points + 20,
+                s.search.points,
+                s.search.spectral.describe_nodes()
             ),
             Task::HopfCurve(s) => format!(
                 "{} closed-form curve samples per branch + 1 spectral check each ({})",
