@@ -1,5 +1,6 @@
 //! End-to-end tests of the `stickslip` binary (the debug build, tiny configs).
 
 mod bad_configs;
+mod criticality;
 mod datasets;
 mod util;

@@ -1,0 +1,163 @@
+//! The `criticality` kind end to end: the smoke config, the sign change of `l1` at the paper's
+//! gains (t1 = 0.75), and agreement with `critical_velocity` on where the Hopf points are.
+
+use crate::util::*;
+
+const COLUMNS: [&str; 6] = [
+    "vb_crit",
+    "omega",
+    "l1",
+    "l1_scale",
+    "criticality",
+    "branch",
+];
+
+/// Run `text` as a config in a scratch directory; the dataset read back.
+fn run(name: &str, text: &str) -> Table {
+    let d = scratch(name);
+    let cfg = write_config(&d, "c.toml", text);
+    let out = d.join("out");
+    let o = stickslip(&[
+        "run",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    read(&out)
+}
+
+/// `(vb_crit, l1, l1_scale, criticality)` of the upper Hopf point (largest vb_crit) of each job.
+fn upper_points(t: &Table) -> Vec<(u64, f64, f64, f64, String)> {
+    let (v, l, s, c, b) = (
+        t.col("vb_crit"),
+        t.col("l1"),
+        t.col("l1_scale"),
+        t.col("criticality"),
+        t.col("branch"),
+    );
+    let ids = t.job_ids();
+    let mut out: Vec<(u64, f64, f64, f64, String)> = Vec::new();
+    for (r, id) in t.rows.iter().zip(ids) {
+        if r[b] != "upper" {
+            continue;
+        }
+        let row = (
+            id,
+            r[v].parse().unwrap(),
+            r[l].parse().unwrap(),
+            r[s].parse().unwrap(),
+            r[c].clone(),
+        );
+        match out.last_mut() {
+            Some(last) if last.0 == id => {
+                if row.1 > last.1 {
+                    *last = row;
+                }
+            }
+            _ => out.push(row),
+        }
+    }
+    out
+}
+
+#[test]
+fn smoke_config_runs_and_reads_back() {
+    let out = scratch("smoke-criticality");
+    let cfg = root().join("configs/smoke/criticality.toml");
+    let o = stickslip(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let t = read(&out);
+    for c in COLUMNS
+        .iter()
+        .chain(&["job_id", "kc1", "t1", "status", "message"])
+    {
+        t.col(c);
+    }
+    let ids = t.job_ids();
+    assert_eq!(
+        ids.iter().collect::<std::collections::BTreeSet<_>>().len(),
+        2,
+        "every job has a row: {:?}",
+        t.rows
+    );
+    let (c, st) = (t.col("criticality"), t.col("status"));
+    for r in &t.rows {
+        assert_eq!(r[st], "ok", "{r:?}");
+        assert!(
+            ["subcritical", "supercritical", "degenerate", "null"].contains(&r[c].as_str()),
+            "{r:?}"
+        );
+    }
+    // kc1 = 0: the uncontrolled upper point is subcritical; kc1 = 9: supercritical
+    let up = upper_points(&t);
+    assert_eq!(up.len(), 2, "{:?}", t.rows);
+    assert_eq!(
+        (up[0].4.as_str(), up[1].4.as_str()),
+        ("subcritical", "supercritical")
+    );
+}
+
+/// t1 = 0.75: `l1` of the upper point is ≈ +15.15 at kc1 = 0 (docs/perf/criticality.md,
+/// continued upper point), changes sign between the paper's gains 7 and 8 (+4.0 → −6.7), and
+/// stays negative at 9; the sign agrees with the `criticality` label everywhere.
+#[test]
+fn upper_point_changes_sign_between_the_papers_gains() {
+    let t = run(
+        "criticality-gains",
+        "kind = \"criticality\"\n[params]\nt1 = 0.75\n[grid]\nkc1 = [0, 7, 8, 9]\n\
+         [criticality]\nvb_min = 0.02\nvb_max = 0.5\npoints = 40\n",
+    );
+    let up = upper_points(&t);
+    assert_eq!(up.len(), 4, "{:?}", t.rows);
+    let l1: Vec<f64> = up.iter().map(|u| u.2).collect();
+    let labels: Vec<&str> = up.iter().map(|u| u.4.as_str()).collect();
+    assert_eq!(
+        labels,
+        [
+            "subcritical",
+            "subcritical",
+            "supercritical",
+            "supercritical"
+        ],
+        "{l1:?}"
+    );
+    // kc1 = 0: the uncontrolled coefficient (docs: +15.149, l1_scale 15.3); 1e-3 relative
+    // covers the vb tolerance 1e-10 of the located point many times over
+    assert!((l1[0] - 15.149).abs() < 1e-3 * up[0].3.max(15.0), "{l1:?}");
+    assert!(l1[1] > 0.0 && l1[2] < 0.0 && l1[3] < l1[2], "{l1:?}");
+    // the upper point moves down in vb as the gain grows (0.2106, 0.1481, 0.1420, 0.1359)
+    assert!(up.windows(2).all(|w| w[1].1 < w[0].1), "{up:?}");
+}
+
+/// Independent route through the datasets: the Hopf points of `criticality` are exactly
+/// those of `critical_velocity` at the same settings, with `branch` = upper ⇔ stabilising.
+#[test]
+fn hopf_points_agree_with_critical_velocity() {
+    let search = "vb_min = 0.01\nvb_max = 0.6\npoints = 40\n";
+    let a = run(
+        "criticality-route-a",
+        &format!(
+            "kind = \"criticality\"\n[params]\nt1 = 1.5\n[grid]\nkc1 = [2, 6]\n[criticality]\n{search}"
+        ),
+    );
+    let b = run(
+        "criticality-route-b",
+        &format!(
+            "kind = \"critical_velocity\"\n[params]\nt1 = 1.5\n[grid]\nkc1 = [2, 6]\n[critical_velocity]\n{search}"
+        ),
+    );
+    assert_eq!(a.rows.len(), b.rows.len(), "{:?}\n{:?}", a.rows, b.rows);
+    let (va, br) = (a.col("vb_crit"), a.col("branch"));
+    let (vb, cr) = (b.col("vb_crit"), b.col("crossing"));
+    for (ra, rb) in a.rows.iter().zip(&b.rows) {
+        assert_eq!(ra[va], rb[vb]);
+        let want = match rb[cr].as_str() {
+            "stabilising" => "upper",
+            "destabilising" => "lower",
+            _ => "null",
+        };
+        assert_eq!(ra[br], want);
+    }
+}
