@@ -1002,37 +1002,46 @@ mod tests {
 
     #[test]
     fn rows_along_vb_agree_with_the_continued_upper_point() {
-        // Needs `charts::critical_velocities` (issue of the stability branch). While it is a
-        // skeleton the chart error must come through as a value; once it is implemented, the
-        // upper row must be the point found by continuation, with the same l1.
-        let p = paper(9.0, 0.75);
+        // Two independent routes to the upper Hopf point: the spectral scan in vb of
+        // `charts::critical_velocities` and the continuation in kc1 from the uncontrolled
+        // point. Same point, same l1, same label, at gains either side of kc1* (t1 = 0.75).
         let cv = CriticalVelocityOptions {
             vb_min: 0.02,
             vb_max: 0.5,
+            points: 40,
             ..CriticalVelocityOptions::default()
         };
-        match criticality_along_vb(&p, &cv, &CriticalityOptions::default()) {
-            Err(CriticalityError::Chart(ChartError::NotImplemented(_))) => {}
-            Err(e) => panic!("{e}"),
-            Ok(rows) => {
-                let want = upper(9.0, 0.75);
-                let up = rows
-                    .iter()
-                    .filter(|r| r.branch == Branch::Upper)
-                    .max_by(|a, b| a.vb_crit.total_cmp(&b.vb_crit))
-                    .expect("an upper Hopf point at kc1 = 9, t1 = 0.75");
-                assert!(
-                    (up.vb_crit - want.vb_crit).abs() <= 1e-8 * want.vb_crit,
-                    "{up:?}"
-                );
-                assert!(
-                    (up.l1 - want.l1).abs() <= 1e-5 * want.l1_scale,
-                    "{up:?} vs {want:?}"
-                );
-                assert_eq!(up.criticality, Criticality::Supercritical);
-                for r in &rows {
-                    assert!(r.vb_crit >= cv.vb_min && r.vb_crit <= cv.vb_max);
-                }
+        for (kc1, label) in [
+            (0.0, Criticality::Subcritical),
+            (7.0, Criticality::Subcritical),
+            (8.0, Criticality::Supercritical),
+            (9.0, Criticality::Supercritical),
+        ] {
+            let rows = criticality_along_vb(&paper(kc1, 0.75), &cv, &CriticalityOptions::default())
+                .unwrap_or_else(|e| panic!("kc1 {kc1}: {e}"));
+            let want = upper(kc1, 0.75);
+            let up = rows
+                .iter()
+                .filter(|r| r.branch == Branch::Upper)
+                .max_by(|a, b| a.vb_crit.total_cmp(&b.vb_crit))
+                .unwrap_or_else(|| panic!("no upper Hopf point at kc1 = {kc1}: {rows:?}"));
+            // critical_velocities refines vb to its tol (1e-10 absolute)
+            assert!(
+                (up.vb_crit - want.vb_crit).abs() <= 1e-8 * want.vb_crit,
+                "kc1 {kc1}: {up:?} vs {want:?}"
+            );
+            assert!(
+                (up.omega - want.omega).abs() <= 1e-7 * want.omega,
+                "kc1 {kc1}"
+            );
+            assert!(
+                (up.l1 - want.l1).abs() <= 1e-5 * want.l1_scale,
+                "kc1 {kc1}: {up:?} vs {want:?}"
+            );
+            assert_eq!(up.criticality, label, "kc1 {kc1}");
+            assert!(rows.windows(2).all(|w| w[0].vb_crit < w[1].vb_crit));
+            for r in &rows {
+                assert!(r.vb_crit >= cv.vb_min && r.vb_crit <= cv.vb_max);
             }
         }
     }
