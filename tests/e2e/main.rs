@@ -1,6 +1,7 @@
 //! End-to-end tests of the `stickslip` binary (the debug build, tiny configs).
 
 mod bad_configs;
+mod criticality;
 mod datasets;
 mod plots;
 mod util;
