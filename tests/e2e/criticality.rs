@@ -78,7 +78,7 @@ fn smoke_config_runs_and_reads_back() {
     let ids = t.job_ids();
     assert_eq!(
         ids.iter().collect::<std::collections::BTreeSet<_>>().len(),
-        2,
+        4,
         "every job has a row: {:?}",
         t.rows
     );
@@ -90,12 +90,14 @@ fn smoke_config_runs_and_reads_back() {
             "{r:?}"
         );
     }
-    // kc1 = 0: the uncontrolled upper point is subcritical; kc1 = 9: supercritical
+    // jobs (kc1, t1) = (0, .5), (0, .75), (9, .5), (9, .75): the uncontrolled upper point is
+    // subcritical; kc1 = 9 is supercritical at t1 = 0.75 (kc1* = 7.40), not yet at 0.5 (10.01)
     let up = upper_points(&t);
-    assert_eq!(up.len(), 2, "{:?}", t.rows);
+    assert_eq!(up.len(), 4, "{:?}", t.rows);
+    let labels: Vec<&str> = up.iter().map(|u| u.4.as_str()).collect();
     assert_eq!(
-        (up[0].4.as_str(), up[1].4.as_str()),
-        ("subcritical", "supercritical")
+        labels,
+        ["subcritical", "subcritical", "subcritical", "supercritical"]
     );
 }
 

@@ -57,6 +57,7 @@ fn every_kind_renders_png_and_svg() {
         "continuation",
         "simulate",
         "eigen",
+        "criticality",
     ] {
         let data = match kind {
             "eigen" => eigen.clone(),

@@ -12,6 +12,7 @@
 
 mod continuation;
 mod critical_velocity;
+mod criticality;
 mod eigen;
 mod hopf_curve;
 mod simulate;
@@ -25,12 +26,13 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// Kinds that have a figure.
-pub const KINDS: [&str; 5] = [
+pub const KINDS: [&str; 6] = [
     "hopf_curve",
     "critical_velocity",
     "continuation",
     "simulate",
     "eigen",
+    "criticality",
 ];
 
 /// Why a dataset could not be plotted.
@@ -316,6 +318,7 @@ pub fn figure_for(t: &Table, with: Option<&Table>) -> Result<Figure, PlotError> 
         "continuation" => continuation::figure(t, with),
         "simulate" => simulate::figure(t, with),
         "eigen" => eigen::figure(t, with),
+        "criticality" => criticality::figure(t, with),
         other => Err(PlotError::UnknownKind {
             dir: t.dir.clone(),
             kind: other.into(),
