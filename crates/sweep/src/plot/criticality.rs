@@ -71,7 +71,7 @@ pub(crate) fn panels(rows: &[MapRow], all: &[(f64, f64)]) -> Result<[Heatmap; 2]
         }
     }
     let map = |b: usize, which: &str| Heatmap {
-        title: format!("{which} Hopf point: + subcritical, − supercritical"),
+        title: format!("{which} Hopf point (red: sub-, blue: supercritical)"),
         x_label: "K_c1 (gain)".into(),
         y_label: "T₁ (delay)".into(),
         xs: xs.clone(),
@@ -80,7 +80,7 @@ pub(crate) fn panels(rows: &[MapRow], all: &[(f64, f64)]) -> Result<[Heatmap; 2]
             .iter()
             .map(|c| c.map_or(f64::NAN, |(_, l1)| signed_log(l1)))
             .collect(),
-        value_label: "sign(l1)·log10(1+|l1|); zero contour: l1 = 0".into(),
+        value_label: "sgn(l1) log10(1+|l1|)".into(),
         zero_contour: true,
         overlay: Vec::new(),
     };
