@@ -163,3 +163,56 @@ fn hopf_points_agree_with_critical_velocity() {
         assert_eq!(ra[br], want);
     }
 }
+
+/// Consistency of `l1` with simulation: where the upper Hopf point is subcritical
+/// (kc1 = 1, t1 = 0.75: l1 = +20.1 at vb_c = 0.1956) an up-and-down continuation in vb shows
+/// hysteresis — above vb_c the up branch keeps the large cycle it brought from below, the down
+/// branch (coming from the stable equilibrium at high vb) has none; where it is supercritical
+/// (kc1 = 9: l1 = −20.2 at vb_c = 0.1359) both branches agree above vb_c.
+#[test]
+fn continuation_shows_hysteresis_exactly_where_l1_is_positive() {
+    let crit = run(
+        "criticality-hysteresis-l1",
+        "kind = \"criticality\"\n[params]\nt1 = 0.75\n[grid]\nkc1 = [1, 9]\n\
+         [criticality]\nvb_min = 0.02\nvb_max = 0.5\npoints = 40\n",
+    );
+    let up = upper_points(&crit);
+    assert_eq!(
+        (up[0].4.as_str(), up[1].4.as_str()),
+        ("subcritical", "supercritical")
+    );
+    let t = run(
+        "criticality-hysteresis-continuation",
+        "kind = \"continuation\"\n[params]\nt1 = 0.75\n[grid]\nkc1 = [1, 9]\n\
+         [simulate]\nt_end = 300.0\nsettle = 200.0\n\
+         [continuation]\nparam = \"vb\"\nvalues = [0.12, 0.15, 0.18, 0.2, 0.22, 0.25, 0.28, 0.3, 0.4, 0.5]\n",
+    );
+    let (kc1, vb, dir, amp, st) = (
+        t.col("kc1"),
+        t.col("vb"),
+        t.col("direction"),
+        t.col("amplitude"),
+        t.col("status"),
+    );
+    let amplitude = |k: &str, v: &str, d: &str| -> f64 {
+        let r = t
+            .rows
+            .iter()
+            .find(|r| {
+                r[kc1].parse::<f64>().unwrap() == k.parse::<f64>().unwrap()
+                    && (r[vb].parse::<f64>().unwrap() - v.parse::<f64>().unwrap()).abs() < 1e-12
+                    && r[dir] == d
+            })
+            .unwrap_or_else(|| panic!("no row kc1 {k} vb {v} {d}: {:?}", t.rows));
+        assert_eq!(r[st], "ok", "{r:?}");
+        r[amp].parse().unwrap()
+    };
+    for v in ["0.25", "0.3"] {
+        // kc1 = 1, subcritical: large stick-slip cycle going up, equilibrium coming down
+        let (u, d) = (amplitude("1", v, "up"), amplitude("1", v, "down"));
+        assert!(u > 0.05 && d < 1e-3, "kc1 1, vb {v}: up {u}, down {d}");
+        // kc1 = 9, supercritical: above vb_c = 0.136 the equilibrium is the only attractor
+        let (u, d) = (amplitude("9", v, "up"), amplitude("9", v, "down"));
+        assert!(u < 1e-3 && d < 1e-3, "kc1 9, vb {v}: up {u}, down {d}");
+    }
+}
