@@ -477,43 +477,9 @@ pub fn critical_velocities(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_support::params_strategy;
     use proptest::prelude::*;
     use stability::{Discretisation, Eigensolver, dense_eigenvalues, generator_matrix};
-
-    fn params_strategy() -> impl Strategy<Value = Params> {
-        (
-            (
-                -5.0..12.0f64,
-                0.0..4.0f64,
-                0.005..1.0f64,
-                0.2..3.0f64,
-                0.0..0.3f64,
-            ),
-            (
-                1.0..1e4f64,
-                0.0..20.0f64,
-                0.0..0.2f64,
-                0.05..0.6f64,
-                0.02..0.3f64,
-                0.02..0.5f64,
-            ),
-        )
-            .prop_map(
-                |((kc1, t1, vb, n0, xi), (sigma0, sigma1, sigma2, mu_s, mu_k, vs))| Params {
-                    kc1,
-                    t1,
-                    vb,
-                    n0,
-                    xi,
-                    sigma0,
-                    sigma1,
-                    sigma2,
-                    mu_s,
-                    mu_k,
-                    vs,
-                },
-            )
-    }
 
     /// Independent route: eigenvalues of the *full* d(N+1) generator at a larger N from faer,
     /// each refined by Newton on the closed-form eq. (12) (not on the determinant of `dde`).

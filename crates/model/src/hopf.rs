@@ -113,33 +113,13 @@ mod tests {
     use crate::linearization::Linearization;
     use proptest::prelude::*;
 
+    /// The shared strategy with the Hopf formula's free parameters fixed (kc1, t1 are outputs).
     fn params_strategy() -> impl Strategy<Value = Params> {
-        (
-            (0.005..1.0f64, 0.2..3.0f64, 0.0..0.3f64),
-            (
-                1.0..1e4f64,
-                0.0..20.0f64,
-                0.0..0.2f64,
-                0.05..0.6f64,
-                0.02..0.3f64,
-                0.02..0.5f64,
-            ),
-        )
-            .prop_map(
-                |((vb, n0, xi), (sigma0, sigma1, sigma2, mu_s, mu_k, vs))| Params {
-                    kc1: 0.0,
-                    t1: 1.0,
-                    vb,
-                    n0,
-                    xi,
-                    sigma0,
-                    sigma1,
-                    sigma2,
-                    mu_s,
-                    mu_k,
-                    vs,
-                },
-            )
+        crate::test_support::params_strategy().prop_map(|p| Params {
+            kc1: 0.0,
+            t1: 1.0,
+            ..p
+        })
     }
 
     /// |Δ(iω)| relative to the size of its terms at the Hopf point's (kc1, t1).

@@ -42,6 +42,8 @@ pub mod lugre_ad;
 mod params;
 pub mod simulation;
 mod system;
+#[cfg(test)]
+mod test_support;
 
 pub use params::{PARAM_NAMES, ParamError, Params};
 pub use system::LuGre;
