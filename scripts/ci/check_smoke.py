@@ -19,7 +19,7 @@ STATUSES = {"ok", "invalid_param", "invalid_option", "no_convergence", "not_impl
 EXPECTED = {
     "eigen": (12, 1, ["re1", "im1", "re2", "im2", "n_unstable", "stable", "nodes", "residual"]),
     "critical_velocity": (2, None, ["vb_crit", "omega", "crossing"]),
-    "hopf_curve": (2, None, ["branch", "omega", "on_boundary"]),
+    "hopf_curve": (2, None, ["branch", "piece", "omega", "on_boundary"]),
     "simulate": (2, 1, ["amplitude", "x_max", "x_min", "u_max", "u_min", "period", "stick",
                         "stick_fraction", "decayed", "method", "steps"]),
     "continuation": (2, 6, ["amplitude", "direction", "step"]),

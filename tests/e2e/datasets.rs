@@ -18,7 +18,7 @@ const KINDS: [(&str, &[&str]); 5] = [
         ],
     ),
     ("critical_velocity", &["vb_crit", "omega", "crossing"]),
-    ("hopf_curve", &["branch", "omega", "on_boundary"]),
+    ("hopf_curve", &["branch", "piece", "omega", "on_boundary"]),
     (
         "simulate",
         &[

@@ -371,6 +371,93 @@ fn bounds(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     Some((lo - pad, hi + pad))
 }
 
+/// Split a polyline at non-finite points and clip it to the box `x ∈ xr`, `y ∈ yr`: a segment
+/// that leaves the box ends at the crossing and the line resumes where it re-enters, so no
+/// stretch outside the axes is drawn (plotters would clamp it onto the frame).
+fn clipped_runs(points: &[(f64, f64)], xr: (f64, f64), yr: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    let mut out: Vec<Vec<(f64, f64)>> = Vec::new();
+    for run in runs(points) {
+        if let [p] = run[..] {
+            if inside(p, xr, yr) {
+                out.push(vec![p]);
+            }
+            continue;
+        }
+        let mut cur: Vec<(f64, f64)> = Vec::new();
+        for w in run.windows(2) {
+            match clip_segment(w[0], w[1], xr, yr) {
+                Some((a, b)) => {
+                    if cur.last() != Some(&a) {
+                        if cur.len() > 1 {
+                            out.push(std::mem::take(&mut cur));
+                        }
+                        cur.clear();
+                        cur.push(a);
+                    }
+                    cur.push(b);
+                }
+                None => {
+                    if cur.len() > 1 {
+                        out.push(std::mem::take(&mut cur));
+                    }
+                    cur.clear();
+                }
+            }
+        }
+        if cur.len() > 1 {
+            out.push(cur);
+        }
+    }
+    out
+}
+
+fn inside(p: (f64, f64), xr: (f64, f64), yr: (f64, f64)) -> bool {
+    (xr.0..=xr.1).contains(&p.0) && (yr.0..=yr.1).contains(&p.1)
+}
+
+/// The part of the segment `a → b` inside the box (Liang–Barsky), if any.
+fn clip_segment(
+    a: (f64, f64),
+    b: (f64, f64),
+    xr: (f64, f64),
+    yr: (f64, f64),
+) -> Option<((f64, f64), (f64, f64))> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0_f64, 1.0_f64);
+    for (p, q) in [
+        (-dx, a.0 - xr.0),
+        (dx, xr.1 - a.0),
+        (-dy, a.1 - yr.0),
+        (dy, yr.1 - a.1),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+        }
+    }
+    if t0 > t1 {
+        return None;
+    }
+    let at = |t: f64| {
+        if t == 0.0 {
+            a
+        } else if t == 1.0 {
+            b
+        } else {
+            (a.0 + t * dx, a.1 + t * dy)
+        }
+    };
+    Some((at(t0), at(t1)))
+}
+
 /// Split a polyline at non-finite points.
 fn runs(points: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
     let mut out = vec![Vec::new()];
@@ -471,7 +558,12 @@ fn draw_xy<DB: DrawingBackend>(c: &XyChart, area: &DrawingArea<DB, Shift>) -> Re
         };
         match s.style {
             SeriesStyle::Line | SeriesStyle::Dashed | SeriesStyle::Faint => {
-                for (k, run) in runs(&s.points).into_iter().enumerate() {
+                let mut clipped = clipped_runs(&s.points, xr, yr);
+                if clipped.is_empty() && label.is_some() {
+                    // nothing inside the axes: the legend entry stays (an empty series)
+                    clipped.push(Vec::new());
+                }
+                for (k, run) in clipped.into_iter().enumerate() {
                     let anno = if s.style == SeriesStyle::Line {
                         chart.draw_series(LineSeries::new(run, color.stroke_width(2)))
                     } else if s.style == SeriesStyle::Faint {
@@ -486,11 +578,7 @@ fn draw_xy<DB: DrawingBackend>(c: &XyChart, area: &DrawingArea<DB, Shift>) -> Re
                 }
             }
             SeriesStyle::Points | SeriesStyle::HollowPoints | SeriesStyle::Crosses => {
-                let pts = s
-                    .points
-                    .iter()
-                    .copied()
-                    .filter(|p| p.0.is_finite() && p.1.is_finite());
+                let pts = s.points.iter().copied().filter(|&p| inside(p, xr, yr));
                 let anno = chart
                     .draw_series(pts.map(move |p| -> DynElement<'static, DB, (f64, f64)> {
                         match style {
@@ -647,7 +735,7 @@ fn draw_heatmap<DB: DrawingBackend>(
     }
     for s in &h.overlay {
         let color = palette(s.color);
-        for run in runs(&s.points) {
+        for run in clipped_runs(&s.points, (ex[0], ex[nx]), (ey[0], ey[ny])) {
             chart
                 .draw_series(LineSeries::new(run, color.stroke_width(2)))
                 .map_err(|e| e.to_string())?;
@@ -673,6 +761,34 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("figures-test-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         dir.join(name)
+    }
+
+    #[test]
+    fn polylines_are_clipped_to_the_axes_box() {
+        let (xr, yr) = ((0.0, 1.0), (0.0, 1.0));
+        // in, out above, back in; a NaN break; a segment crossing the box; one far outside
+        let pts = [
+            (0.1, 0.1),
+            (0.5, 0.5),
+            (0.5, 2.0),
+            (0.9, 0.5),
+            (f64::NAN, 0.0),
+            (-1.0, 0.5),
+            (2.0, 0.5),
+            (f64::NAN, 0.0),
+            (3.0, 3.0),
+            (4.0, 4.0),
+        ];
+        let r = clipped_runs(&pts, xr, yr);
+        assert_eq!(r.len(), 3, "{r:?}");
+        assert_eq!(r[0], vec![(0.1, 0.1), (0.5, 0.5), (0.5, 1.0)]);
+        let close = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).abs() + (a.1 - b.1).abs() < 1e-12;
+        // re-entry on y = 1 between (0.5, 2) and (0.9, 0.5): t = 2/3, x = 0.5 + 0.4·2/3
+        assert!(close(r[1][0], (0.5 + 0.4 * 2.0 / 3.0, 1.0)), "{r:?}");
+        assert!(close(r[1][1], (0.9, 0.5)));
+        assert_eq!(r[2], vec![(0.0, 0.5), (1.0, 0.5)]);
+        // every drawn point is inside
+        assert!(r.iter().flatten().all(|&p| inside(p, xr, yr)));
     }
 
     fn sample_chart() -> XyChart {

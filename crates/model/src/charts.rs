@@ -21,7 +21,11 @@
 //! `(0, ω_hi]` is scanned on a fine grid (`50 × samples` points) for the pieces of each branch
 //! with `0 < t1 ≤ t1_max` and `|kc1| ≤ kc1_max` (a piece ends at a pole, at `t1 = t1_max`, at
 //! `|kc1| = kc1_max`, or where the phase `θ0` wraps through 0, i.e. where `kc1` passes 0);
-//! the ends of each piece are refined by bisection and `samples` points are spread over it.
+//! the ends of each piece are refined by bisection and `samples` points are spread over it,
+//! uniformly in ω; where two neighbours are further apart than `2/samples` of the plotted box
+//! (`hypot(Δt1/t1_max, Δkc1/kc1_max)`: near a pole `t1` and `kc1` move fast in ω), midpoints
+//! are inserted, at most `3 × samples` per piece. Each point carries its `piece` index, so a
+//! plot can draw each piece as one line without joining pieces across a gap.
 //! Pieces narrower than the scan spacing can be missed.
 
 use crate::hopf::hopf_point;
@@ -214,6 +218,9 @@ impl Default for HopfCurveOptions {
 pub struct HopfCurvePoint {
     /// Branch n = 0, 1, … of the delay.
     pub branch: u32,
+    /// Index of the continuous piece of this branch the point lies on (0, 1, … in ω order);
+    /// consecutive points of one piece are neighbours on the curve.
+    pub piece: u32,
     /// Frequency ω of the imaginary root.
     pub omega: f64,
     /// Gain on the curve.
@@ -293,9 +300,8 @@ pub fn hopf_curves(p: &Params, opts: &HopfCurveOptions) -> Result<Vec<HopfCurveP
         if let Some(r) = run.take() {
             pieces.push(refine_piece(&grid, r, &keep, n));
         }
-        for (wa, wb) in pieces {
-            for k in 0..opts.samples {
-                let w = wa + (wb - wa) * k as f64 / (opts.samples - 1) as f64;
+        for (piece, (wa, wb)) in pieces.into_iter().enumerate() {
+            for w in piece_samples(wa, wb, n, &keep, opts) {
                 let Some((kc1, t1, _)) = keep(w, n) else {
                     continue;
                 };
@@ -304,6 +310,7 @@ pub fn hopf_curves(p: &Params, opts: &HopfCurveOptions) -> Result<Vec<HopfCurveP
                 let check = check_hopf(&dde, w, &spectral, &mut ws, &mut sp)?;
                 out.push(HopfCurvePoint {
                     branch: n,
+                    piece: piece as u32,
                     omega: w,
                     kc1,
                     t1,
@@ -314,6 +321,51 @@ pub fn hopf_curves(p: &Params, opts: &HopfCurveOptions) -> Result<Vec<HopfCurveP
         }
     }
     Ok(out)
+}
+
+/// The frequencies sampled on the piece `[wa, wb]` of branch `n`: `opts.samples` uniform in ω,
+/// then midpoints wherever neighbours are more than `2/samples` of the plotted box apart, at
+/// most `3 × samples` extra points (module docs).
+fn piece_samples<K>(wa: f64, wb: f64, n: u32, keep: &K, opts: &HopfCurveOptions) -> Vec<f64>
+where
+    K: Fn(f64, u32) -> Option<(f64, f64, f64)>,
+{
+    let m = opts.samples;
+    let point = |w: f64| keep(w, n).map(|(kc1, t1, _)| (t1 / opts.t1_max, kc1 / opts.kc1_max));
+    let gap = |a: Option<(f64, f64)>, b: Option<(f64, f64)>| match (a, b) {
+        (Some(a), Some(b)) => (a.0 - b.0).hypot(a.1 - b.1),
+        _ => 0.0,
+    };
+    let max_gap = 2.0 / m as f64;
+    let mut ws: Vec<(f64, Option<(f64, f64)>)> = (0..m)
+        .map(|k| {
+            let w = wa + (wb - wa) * k as f64 / (m - 1) as f64;
+            (w, point(w))
+        })
+        .collect();
+    let mut budget = 3 * m;
+    while budget > 0 {
+        let mut refined = Vec::with_capacity(ws.len());
+        let mut inserted = false;
+        for (i, &(w, pt)) in ws.iter().enumerate() {
+            refined.push((w, pt));
+            if let Some(&(w2, pt2)) = ws.get(i + 1)
+                && budget > 0
+                && gap(pt, pt2) > max_gap
+                && w2 - w > 1e-14 * w2.abs()
+            {
+                let mid = 0.5 * (w + w2);
+                refined.push((mid, point(mid)));
+                budget -= 1;
+                inserted = true;
+            }
+        }
+        ws = refined;
+        if !inserted {
+            break;
+        }
+    }
+    ws.into_iter().map(|(w, _)| w).collect()
 }
 
 /// `ω_hi` of the module docs: no Hopf point with `|b0 kc1| ≤ k_max` has `ω > ω_hi`.
@@ -602,6 +654,39 @@ mod tests {
                 .fold(f64::INFINITY, f64::min);
             assert!(t <= 1e-7, "{c:?}: no branch at t1 (off by {t})");
         }
+    }
+
+    #[test]
+    fn hopf_curve_pieces_are_continuous_and_finely_sampled() {
+        // Fig. 2 (a) at vb = 0.18 and vb = 0.5: several branches, pieces ending at the pole and
+        // at kc1 = 0, and t1 ∝ 1/ω running fast at small ω
+        let mut pieces = 0;
+        for vb in [0.18, 0.5] {
+            let p = Params {
+                vb,
+                sigma2: 0.05,
+                ..Params::paper()
+            };
+            let opts = HopfCurveOptions {
+                samples: 60,
+                ..HopfCurveOptions::default()
+            };
+            let pts = hopf_curves(&p, &opts).unwrap();
+            let max_gap = 2.0 / opts.samples as f64;
+            for w in pts.windows(2) {
+                let (a, b) = (&w[0], &w[1]);
+                if (a.branch, a.piece) != (b.branch, b.piece) {
+                    pieces += 1;
+                    continue;
+                }
+                assert!(b.omega > a.omega, "{a:?} {b:?}: not in ω order");
+                let gap = ((a.t1 - b.t1) / opts.t1_max).hypot((a.kc1 - b.kc1) / opts.kc1_max);
+                assert!(gap <= max_gap, "vb {vb}: gap {gap} between {a:?} and {b:?}");
+                // kc1 keeps its sign on a piece (a piece ends where kc1 passes 0 or ±∞)
+                assert!(a.kc1 * b.kc1 >= 0.0, "{a:?} {b:?}");
+            }
+        }
+        assert!(pieces >= 1, "expected more than one piece");
     }
 
     #[test]

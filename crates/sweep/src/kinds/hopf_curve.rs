@@ -32,10 +32,11 @@ impl Default for Settings {
     }
 }
 
-/// branch, omega, on_boundary (kc1 and t1 are the parameter columns: the curve's point).
+/// branch, piece, omega, on_boundary (kc1 and t1 are the parameter columns: the curve's point).
 pub fn columns() -> Vec<Column> {
     vec![
         Column::new("branch", DataType::U32),
+        Column::new("piece", DataType::U32),
         Column::new("omega", DataType::F64),
         Column::new("on_boundary", DataType::Bool),
     ]
@@ -56,7 +57,12 @@ pub fn run(s: &Settings, job_id: u64, p: &Params) -> JobOutput {
         Ok(points) if points.is_empty() => JobOutput::single(
             job_id,
             p,
-            vec![Cell::U32(None), Cell::F64(None), Cell::Bool(None)],
+            vec![
+                Cell::U32(None),
+                Cell::U32(None),
+                Cell::F64(None),
+                Cell::Bool(None),
+            ],
         ),
         Ok(points) => {
             let mut out = JobOutput::empty(job_id);
@@ -68,6 +74,7 @@ pub fn run(s: &Settings, job_id: u64, p: &Params) -> JobOutput {
                     &q,
                     vec![
                         Cell::U32(Some(c.branch)),
+                        Cell::U32(Some(c.piece)),
                         f(c.omega),
                         Cell::Bool(Some(c.on_boundary)),
                     ],

@@ -20,13 +20,14 @@ const LABELLED: [(&str, &str); 9] = [
     ("vs", "v_s"),
 ];
 
-/// One Hopf curve: its delay branch and samples (t1, kc1, on_boundary), in row order.
-type Curve = (f64, Vec<(f64, f64, bool)>);
+/// One continuous piece of a Hopf curve: its (delay branch, piece) and samples
+/// (t1, kc1, on_boundary), in row order.
+type Curve = ((f64, f64), Vec<(f64, f64, bool)>);
 
 struct Job {
     id: f64,
     params: Vec<f64>,
-    /// (branch, points with on_boundary)
+    /// ((branch, piece), points with on_boundary)
     curves: Vec<Curve>,
 }
 
@@ -35,6 +36,7 @@ pub fn figure(t: &Table, with: Option<&Table>) -> Result<Figure, PlotError> {
     let eig = with_kind(with, "eigen")?;
     let (job, kc1, t1) = (t.f64("job_id")?, t.f64("kc1")?, t.f64("t1")?);
     let branch = t.f64("branch")?;
+    let piece = t.f64("piece")?;
     let on = t.bool("on_boundary")?;
     let ok = t.ok()?;
     let pcols: Vec<Vec<f64>> = LABELLED
@@ -54,8 +56,9 @@ pub fn figure(t: &Table, with: Option<&Table>) -> Result<Figure, PlotError> {
             continue;
         }
         let j = jobs.last_mut().expect("pushed above");
-        if j.curves.last().is_none_or(|c| c.0 != branch[i]) {
-            j.curves.push((branch[i], Vec::new()));
+        let key = (branch[i], piece[i]);
+        if j.curves.last().is_none_or(|c| c.0 != key) {
+            j.curves.push((key, Vec::new()));
         }
         if let Some(c) = j.curves.last_mut() {
             c.1.push((t1[i], kc1[i], on[i] == Some(true)));
