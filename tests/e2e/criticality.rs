@@ -216,3 +216,56 @@ fn continuation_shows_hysteresis_exactly_where_l1_is_positive() {
         assert!(u < 1e-3 && d < 1e-3, "kc1 9, vb {v}: up {u}, down {d}");
     }
 }
+
+/// The bistable window just above a subcritical upper Hopf point shrinks with l1 but is still
+/// there at kc1 = 5 (t1 = 0.75: vb_c = 0.1610, l1 = +18.0), where a continuation in steps of
+/// 0.01 misses it: with steps of 0.002 the up branch keeps a finite cycle (amplitude ≈ 0.1) up
+/// to vb = 0.167, the down branch sits on the equilibrium there; below vb_c both oscillate,
+/// far above both rest.
+#[test]
+fn narrow_hysteresis_window_at_kc1_5() {
+    let crit = run(
+        "criticality-window-l1",
+        "kind = \"criticality\"\n[params]\nt1 = 0.75\n[grid]\nkc1 = [5]\n\
+         [criticality]\nvb_min = 0.02\nvb_max = 0.5\npoints = 40\n",
+    );
+    let up = upper_points(&crit);
+    assert_eq!(up[0].4, "subcritical");
+    let t = run(
+        "criticality-window-continuation",
+        "kind = \"continuation\"\n[params]\nt1 = 0.75\n[grid]\nkc1 = [5]\n\
+         [simulate]\nt_end = 600.0\nsettle = 450.0\n\
+         [continuation]\nparam = \"vb\"\nvalues = [0.15, 0.158, 0.163, 0.165, 0.167, 0.175]\n",
+    );
+    let (vb, dir, amp, st) = (
+        t.col("vb"),
+        t.col("direction"),
+        t.col("amplitude"),
+        t.col("status"),
+    );
+    let amplitude = |v: f64, d: &str| -> f64 {
+        let r = t
+            .rows
+            .iter()
+            .find(|r| (r[vb].parse::<f64>().unwrap() - v).abs() < 1e-12 && r[dir] == d)
+            .unwrap_or_else(|| panic!("no row vb {v} {d}: {:?}", t.rows));
+        assert_eq!(r[st], "ok", "{r:?}");
+        r[amp].parse().unwrap()
+    };
+    for v in [0.15, 0.158] {
+        let (u, d) = (amplitude(v, "up"), amplitude(v, "down"));
+        assert!(u > 0.05 && d > 0.05, "vb {v} < vb_c: up {u}, down {d}");
+    }
+    for v in [0.163, 0.165, 0.167] {
+        let (u, d) = (amplitude(v, "up"), amplitude(v, "down"));
+        assert!(
+            u > 0.05 && d < 1e-3,
+            "vb {v} in the window: up {u}, down {d}"
+        );
+    }
+    let (u, d) = (amplitude(0.175, "up"), amplitude(0.175, "down"));
+    assert!(
+        u < 1e-3 && d < 1e-3,
+        "vb 0.175 above the fold: up {u}, down {d}"
+    );
+}

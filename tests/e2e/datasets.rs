@@ -451,3 +451,30 @@ fn eigen_rows_confirm_the_critical_velocities() {
         );
     }
 }
+
+/// Every shipped config (the paper's figures and the smoke set) is valid: `plan` accepts it
+/// and reports at least one job.
+#[test]
+fn every_shipped_config_plans() {
+    let mut seen = 0;
+    for dir in ["configs", "configs/smoke"] {
+        let mut files: Vec<_> = std::fs::read_dir(root().join(dir))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .collect();
+        files.sort();
+        for cfg in files {
+            let o = stickslip(&["plan", cfg.to_str().unwrap()]);
+            assert!(o.status.success(), "{}: {}", cfg.display(), stderr(&o));
+            let jobs: u64 = stdout(&o)
+                .lines()
+                .find_map(|l| l.strip_prefix("jobs:"))
+                .and_then(|j| j.trim().parse().ok())
+                .unwrap_or_else(|| panic!("{}: no job count in {}", cfg.display(), stdout(&o)));
+            assert!(jobs >= 1, "{}", cfg.display());
+            seen += 1;
+        }
+    }
+    assert!(seen >= 12, "only {seen} configs found");
+}
