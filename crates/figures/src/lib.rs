@@ -371,6 +371,25 @@ fn bounds(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     Some((lo - pad, hi + pad))
 }
 
+/// Three significant digits, fixed-point in [1e-3, 1e4), scientific outside.
+fn short(v: f64) -> String {
+    if v == 0.0 || (1e-3..1e4).contains(&v.abs()) {
+        let decimals = (2 - v.abs().log10().floor() as i32).clamp(0, 5) as usize;
+        format!("{v:.decimals$}")
+    } else {
+        format!("{v:.2e}")
+    }
+}
+
+/// Caption font size: `base`, or smaller so that `title` fits the panel's width (DejaVu Sans
+/// averages ≈ 0.45 em per character in these titles), never below 11.
+fn caption_size<DB: DrawingBackend>(title: &str, area: &DrawingArea<DB, Shift>, base: u32) -> u32 {
+    let width = area.dim_in_pixel().0 as f64 - 24.0;
+    let chars = title.chars().count().max(1) as f64;
+    let fit = (width / (0.45 * chars)).floor();
+    (fit.clamp(11.0, base as f64)) as u32
+}
+
 /// Split a polyline at non-finite points and clip it to the box `x ∈ xr`, `y ∈ yr`: a segment
 /// that leaves the box ends at the crossing and the line resumes where it re-enters, so no
 /// stretch outside the axes is drawn (plotters would clamp it onto the frame).
@@ -485,7 +504,7 @@ fn draw_xy<DB: DrawingBackend>(c: &XyChart, area: &DrawingArea<DB, Shift>) -> Re
         .or_else(|| bounds(all().map(|p| p.1)))
         .ok_or_else(|| FigureError::Empty(c.title.clone()).to_string())?;
     let mut chart = ChartBuilder::on(area)
-        .caption(&c.title, (FONT, 22))
+        .caption(&c.title, (FONT, caption_size(&c.title, area, 22)))
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(70)
@@ -687,12 +706,14 @@ fn draw_heatmap<DB: DrawingBackend>(
         h.title.clone()
     } else {
         format!(
-            "{}  (colour: {}, |max| = {:.3e})",
-            h.title, h.value_label, scale
+            "{}  (colour: {}, |max| = {})",
+            h.title,
+            h.value_label,
+            short(scale)
         )
     };
     let mut chart = ChartBuilder::on(area)
-        .caption(title, (FONT, 20))
+        .caption(&title, (FONT, caption_size(&title, area, 20)))
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(70)

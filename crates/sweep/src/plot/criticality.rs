@@ -71,7 +71,7 @@ pub(crate) fn panels(rows: &[MapRow], all: &[(f64, f64)]) -> Result<[Heatmap; 2]
         }
     }
     let map = |b: usize, which: &str| Heatmap {
-        title: format!("{which} Hopf point (red: sub-, blue: supercritical)"),
+        title: format!("{which} Hopf point: red subcritical, blue supercritical"),
         x_label: "K_c1 (gain)".into(),
         y_label: "T₁ (delay)".into(),
         xs: xs.clone(),
