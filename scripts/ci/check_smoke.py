@@ -23,6 +23,7 @@ EXPECTED = {
     "simulate": (2, 1, ["amplitude", "x_max", "x_min", "u_max", "u_min", "period", "stick",
                         "stick_fraction", "decayed", "method", "steps"]),
     "continuation": (2, 6, ["amplitude", "direction", "step"]),
+    "points": (6, 1, []),
 }
 
 failures = []

@@ -42,6 +42,13 @@ else BIN="${SLURM_SUBMIT_DIR:-.}/target/release/stickslip"; fi
 
 status=0
 first=$(( TASK * K ))
+if (( first >= SHARDS )); then
+  # e.g. a resubmission --array=7 without SHARDS: the array count no longer tells the shard count
+  echo "[sweep-array] task $TASK has no shard: shard $first of $SHARDS does not exist." \
+       "Pass the sweep's shard count as the third argument (or SHARDS=...);" \
+       "\`stickslip status $DIR\` prints the exact resubmit line." >&2
+  exit 2
+fi
 for (( I = first; I < first + K && I < SHARDS; I++ )); do
   echo "[sweep-array] task $TASK: shard $I/$SHARDS, $THREADS threads, $(date -u +%FT%TZ)"
   rc=0

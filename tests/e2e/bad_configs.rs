@@ -32,14 +32,14 @@ fn bad_configs_exit_2_naming_the_line() {
         (
             "kind = \"eigen\"\nfoo = 1\n",
             2,
-            "<toml>",
+            "foo",
             "unknown field `foo`",
         ),
         ("kind = \"eigenvalues\"\n", 1, "kind", "allowed are"),
         (
             "kind = \"eigen\"\n[params]\nkc2 = 1.0\n",
             3,
-            "<toml>",
+            "params.kc2",
             "unknown field `kc2`",
         ),
         (
@@ -57,8 +57,8 @@ fn bad_configs_exit_2_naming_the_line() {
         (
             "kind = \"eigen\"\n[params]\nkc1 = \"big\"\n",
             3,
-            "<toml>",
-            "invalid type",
+            "params.kc1",
+            "expected a number",
         ),
         (
             "kind = \"eigen\"\n[grid]\nkc1 = []\n",
@@ -123,8 +123,8 @@ fn bad_configs_exit_2_naming_the_line() {
         (
             "kind = \"eigen\"\n[eigen]\nnodes = 10.5\n",
             3,
-            "<toml>",
-            "invalid type",
+            "eigen.nodes",
+            "expected an integer",
         ),
         (
             "kind = \"eigen\"\n[simulate]\nt_end = 10\n",
@@ -177,7 +177,7 @@ fn bad_configs_exit_2_naming_the_line() {
         (
             "kind = \"simulate\"\n[[simulate.schedule]]\nt = 5\nfoo = 1\n",
             4,
-            "<toml>",
+            "simulate.schedule[0].foo",
             "unknown field `foo`",
         ),
         (
@@ -209,6 +209,48 @@ fn bad_configs_exit_2_naming_the_line() {
             3,
             "output.row_group_rows",
             "131072",
+        ),
+        (
+            "kind = \"simulate\"\n[[simulate.schedule]]\nt = 5\nkc1 = 1\n[[simulate.schedule]]\nt = 6\nkc9 = 1\n",
+            7,
+            "simulate.schedule[1].kc9",
+            "unknown field `kc9`",
+        ),
+        (
+            "kind = \"eigen\"\n[bogus]\nx = 1\n",
+            2,
+            "bogus",
+            "unknown field `bogus`",
+        ),
+        (
+            "kind = \"eigen\"\n[output]\npart_seconds = 1e30\n",
+            3,
+            "output.part_seconds",
+            "<= 1e9",
+        ),
+        (
+            "kind = \"hopf_curve\"\n[hopf_curve]\nkc1_max = -1\n",
+            3,
+            "hopf_curve.kc1_max",
+            "> 0",
+        ),
+        (
+            "kind = \"hopf_curve\"\n[hopf_curve]\nsamples = 10000000\n",
+            3,
+            "hopf_curve.samples",
+            "[2, 100000]",
+        ),
+        (
+            "kind = \"simulate\"\n[simulate]\nt_end = 40\nsettle = 10\nsegment_settle = 30\n[[simulate.schedule]]\nt = 20\nkc1 = 2\n",
+            5,
+            "simulate.segment_settle",
+            "shortest stretch",
+        ),
+        (
+            "kind = \"continuation\"\n[[simulate.schedule]]\nt = 5\nvb = 0.3\n[continuation]\nparam = \"vb\"\nvalues = [0.1, 0.2]\n",
+            4,
+            "simulate.schedule[0].vb",
+            "continued parameter",
         ),
         ("kind = \"eigen\"\n[grid\nkc1 = 1\n", 2, "<toml>", ""),
     ];

@@ -3,7 +3,7 @@
 use crate::util::*;
 use std::collections::BTreeSet;
 
-const KINDS: [(&str, &[&str]); 5] = [
+const KINDS: [(&str, &[&str]); 6] = [
     (
         "eigen",
         &[
@@ -36,6 +36,7 @@ const KINDS: [(&str, &[&str]); 5] = [
         ],
     ),
     ("continuation", &["amplitude", "direction", "step"]),
+    ("points", &[]),
 ];
 
 const COMMON: [&str; 14] = [

@@ -105,7 +105,11 @@ impl Plan {
         };
         let raw: RawConfig = toml::from_str(text).map_err(|e| {
             let span = e.span().unwrap_or(0..0);
-            ctx.err(span, "<toml>", e.message().trim().to_string())
+            ctx.err(
+                span.clone(),
+                &key_path_at(text, span.start),
+                plain_types(e.message().trim()),
+            )
         })?;
         let canonical: toml::Table = toml::from_str(text)
             .map_err(|e| ctx.err(e.span().unwrap_or(0..0), "<toml>", e.message().to_string()))?;
@@ -120,6 +124,62 @@ impl Plan {
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "sweep".into())
     }
+}
+
+/// The dotted key (`section.key`) written on the line that holds byte `at`: the key before `=`
+/// on that line and the last `[section]` / `[[section]]` header above it; `<toml>` when the line
+/// holds no key (a syntax error elsewhere, a value continued from an earlier line).
+fn key_path_at(text: &str, at: usize) -> String {
+    let at = (0..=at.min(text.len()))
+        .rev()
+        .find(|&i| text.is_char_boundary(i))
+        .unwrap_or(0);
+    let start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[start..].lines().next().unwrap_or("");
+    let key = line.split_once('=').map(|(k, _)| k.trim()).filter(|k| {
+        !k.is_empty()
+            && k.chars()
+                .all(|c| c.is_ascii_alphanumeric() || "_.-\"".contains(c))
+    });
+    let header = |l: &str| {
+        let l = l.trim();
+        l.strip_prefix("[[")
+            .and_then(|h| h.strip_suffix("]]"))
+            .or_else(|| l.strip_prefix('[').and_then(|h| h.strip_suffix(']')))
+            .map(|h| h.trim().to_string())
+    };
+    if let Some(h) = header(line) {
+        // the header line itself is wrong (an unknown section)
+        return h;
+    }
+    // the innermost header above; `[[a.b]]` becomes `a.b[i]`, i counting its earlier copies
+    let above: Vec<&str> = text[..start].lines().collect();
+    let section = above.iter().enumerate().rev().find_map(|(i, l)| {
+        let h = header(l)?;
+        if l.trim_start().starts_with("[[") {
+            let copies = above[..i]
+                .iter()
+                .filter(|m| header(m).as_ref() == Some(&h) && m.trim_start().starts_with("[["))
+                .count();
+            Some(format!("{h}[{copies}]"))
+        } else {
+            Some(h)
+        }
+    });
+    match (section, key) {
+        (Some(s), Some(k)) => format!("{s}.{}", k.trim_matches('"')),
+        (None, Some(k)) => k.trim_matches('"').to_string(),
+        _ => "<toml>".to_string(),
+    }
+}
+
+/// serde's Rust type names in a TOML error, in words.
+fn plain_types(message: &str) -> String {
+    message
+        .replace("expected f64", "expected a number")
+        .replace("expected i64", "expected an integer")
+        .replace("expected u64", "expected a non-negative integer")
+        .replace("as i128, ", "")
 }
 
 /// 64-bit FNV-1a.
@@ -460,6 +520,18 @@ impl Ctx<'_> {
                     param,
                     "it is the continued parameter ([continuation] param)",
                 )?;
+                let changes = raw.simulate.as_ref().map(|s| &s.get_ref().schedule);
+                for (k, c) in changes.into_iter().flatten().enumerate() {
+                    if let Some((_, Some(v))) =
+                        c.get_ref().params().into_iter().find(|(n, _)| *n == param)
+                    {
+                        return Err(self.err(
+                            v.span(),
+                            &format!("simulate.schedule[{k}].{param}"),
+                            format!("`{param}` is the continued parameter ([continuation] param): a schedule must not change it"),
+                        ));
+                    }
+                }
                 Task::Continuation(continuation::Settings { param, values, sim })
             }
         };
@@ -762,14 +834,26 @@ impl Ctx<'_> {
         let Some(raw) = raw else { return Ok(d) };
         let r = raw.get_ref();
         Ok(hopf_curve::Settings {
-            t1_max: self.float(&r.t1_max, "hopf_curve.t1_max", d.t1_max, Check::Positive)?,
-            kc1_max: self.float(&r.kc1_max, "hopf_curve.kc1_max", d.kc1_max, Check::Finite)?,
+            // bounded so that the scan (50 × samples frequencies, one branch per 2π/(ω_hi t1_max))
+            // stays finite and in memory
+            t1_max: self.float(
+                &r.t1_max,
+                "hopf_curve.t1_max",
+                d.t1_max,
+                Check::PositiveUpTo(MAX_T1_MAX),
+            )?,
+            kc1_max: self.float(
+                &r.kc1_max,
+                "hopf_curve.kc1_max",
+                d.kc1_max,
+                Check::PositiveUpTo(MAX_KC1_MAX),
+            )?,
             samples: self.int(
                 &r.samples,
                 "hopf_curve.samples",
                 d.samples as u64,
                 2,
-                10_000_000,
+                MAX_HOPF_SAMPLES,
             )? as usize,
             spectral: self.spectral(r.spectral.as_ref(), "hopf_curve.spectral")?,
         })
@@ -899,6 +983,19 @@ impl Ctx<'_> {
                 ));
             }
         }
+        let segment_settle = match &r.segment_settle {
+            None => None,
+            Some(s) => {
+                let x = self.float(
+                    &r.segment_settle,
+                    "simulate.segment_settle",
+                    0.0,
+                    Check::NonNegative,
+                )?;
+                self.segment_settle_fits(x, s.span(), &schedule, t_end)?;
+                Some(x)
+            }
+        };
         Ok(simulate::Settings {
             t_end,
             settle,
@@ -915,16 +1012,45 @@ impl Ctx<'_> {
             perturbation,
             output_interval,
             schedule,
-            segment_settle: match &r.segment_settle {
-                None => None,
-                Some(_) => Some(self.float(
-                    &r.segment_settle,
-                    "simulate.segment_settle",
-                    0.0,
-                    Check::NonNegative,
-                )?),
-            },
+            segment_settle,
         })
+    }
+
+    /// Every stretch between schedule changes (and 0, t_end) must be longer than
+    /// `segment_settle`, or its summary window would be empty.
+    fn segment_settle_fits(
+        &self,
+        x: f64,
+        span: Range<usize>,
+        schedule: &[(f64, &str, f64)],
+        t_end: f64,
+    ) -> R<()> {
+        let mut cuts: Vec<f64> = vec![0.0];
+        cuts.extend(
+            schedule
+                .iter()
+                .map(|c| c.0)
+                .filter(|&t| t > 0.0 && t < t_end),
+        );
+        cuts.push(t_end);
+        cuts.dedup();
+        let (k, len) = cuts.windows(2).map(|w| w[1] - w[0]).enumerate().fold(
+            (0, f64::INFINITY),
+            |m, (k, l)| if l < m.1 { (k, l) } else { m },
+        );
+        if x >= len {
+            return Err(self.err(
+                span,
+                "simulate.segment_settle",
+                format!(
+                    "{x} is not allowed: must be < the shortest stretch between schedule changes \
+                     (segment {k}: [{}, {}], length {len}), or that segment's summary window is empty",
+                    cuts[k],
+                    cuts[k + 1]
+                ),
+            ));
+        }
+        Ok(())
     }
 
     fn continuation(
@@ -1005,11 +1131,20 @@ impl Ctx<'_> {
                 &r.part_seconds,
                 "output.part_seconds",
                 d.part_seconds,
-                Check::Positive,
+                Check::PositiveUpTo(MAX_PART_SECONDS),
             )?,
         })
     }
 }
+
+/// Largest `[hopf_curve] t1_max`.
+const MAX_T1_MAX: f64 = 1e3;
+/// Largest `[hopf_curve] kc1_max`.
+const MAX_KC1_MAX: f64 = 1e6;
+/// Largest `[hopf_curve] samples` (the scan holds 50 × samples frequencies).
+const MAX_HOPF_SAMPLES: i64 = 100_000;
+/// Largest `[output] part_seconds` (about 30 years).
+const MAX_PART_SECONDS: f64 = 1e9;
 
 /// Whether `x` is allowed for parameter `name`; `Err(allowed range in words)` if not.
 fn param_check(name: &str, x: f64) -> Result<(), &'static str> {
@@ -1026,6 +1161,8 @@ enum Check {
     Finite,
     NonNegative,
     Positive,
+    /// `0 < x ≤ max`
+    PositiveUpTo(f64),
 }
 
 impl Check {
@@ -1035,13 +1172,15 @@ impl Check {
                 Check::Finite => true,
                 Check::NonNegative => x >= 0.0,
                 Check::Positive => x > 0.0,
+                Check::PositiveUpTo(max) => x > 0.0 && x <= max,
             }
     }
-    fn describe(self) -> &'static str {
+    fn describe(self) -> String {
         match self {
-            Check::Finite => "finite",
-            Check::NonNegative => "finite and >= 0",
-            Check::Positive => "finite and > 0",
+            Check::Finite => "finite".into(),
+            Check::NonNegative => "finite and >= 0".into(),
+            Check::Positive => "finite and > 0".into(),
+            Check::PositiveUpTo(max) => format!("> 0 and <= {max:e}"),
         }
     }
 }
@@ -1154,7 +1293,7 @@ mod tests {
             3,
             "simulate.t_end",
         );
-        check("kind = \"eigen\"\nbogus = 1\n", 2, "<toml>");
+        check("kind = \"eigen\"\nbogus = 1\n", 2, "bogus");
         check("kind = \"eigen\"\n[[grid.zip]]\n", 2, "grid.zip[0]");
     }
 
