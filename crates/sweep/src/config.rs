@@ -1158,7 +1158,6 @@ fn param_check(name: &str, x: f64) -> Result<(), &'static str> {
 
 #[derive(Clone, Copy)]
 enum Check {
-    Finite,
     NonNegative,
     Positive,
     /// `0 < x ≤ max`
@@ -1169,7 +1168,6 @@ impl Check {
     fn accepts(self, x: f64) -> bool {
         x.is_finite()
             && match self {
-                Check::Finite => true,
                 Check::NonNegative => x >= 0.0,
                 Check::Positive => x > 0.0,
                 Check::PositiveUpTo(max) => x > 0.0 && x <= max,
@@ -1177,7 +1175,6 @@ impl Check {
     }
     fn describe(self) -> String {
         match self {
-            Check::Finite => "finite".into(),
             Check::NonNegative => "finite and >= 0".into(),
             Check::Positive => "finite and > 0".into(),
             Check::PositiveUpTo(max) => format!("> 0 and <= {max:e}"),
