@@ -2,9 +2,11 @@
 //! by the dense-output polynomials of the accepted steps, kept in a ring buffer that spans only
 //! `[t − span, t]` (`span ≥ τmax`), so memory is `O(span / h)`, never `O(t)`.
 //!
-//! Every step stores five coefficient vectors `r1..r5` of the quartic
-//! `x(t_n + θh) = r1 + θ (r2 + (1−θ) (r3 + θ (r4 + (1−θ) r5)))` — Hairer's `contd5` form for
-//! Dormand–Prince (order 4), and with `r5 = 0` the order-3 dense output of Rodas4.
+//! Every step stores `w` coefficient vectors `r1..r_w` (`w` = 5, or 8 when DOP853 may run) of
+//! the polynomial in Hairer's nested form
+//! `x(t_n + θh) = r1 + θ (r2 + (1−θ) (r3 + θ (r4 + (1−θ) (r5 + θ (r6 + (1−θ) (r7 + θ r8))))))`:
+//! `contd5` for Dormand–Prince (order 4, `r6.. = 0`), the order-3 dense output of Rodas4
+//! (`r5.. = 0`) and `contd8` for DOP853 (order 7, all eight).
 
 use std::fmt;
 use std::sync::Arc;
@@ -55,31 +57,84 @@ impl InitialFunction {
     }
 }
 
-/// `x(t_n + θ h)` of one step's dense polynomial, component `i`.
+/// `x(t_n + θ h)` of one step's dense polynomial, component `i`; `coef` holds `w` vectors of
+/// length `d` (`w = coef.len() / d`, 5 or 8).
 #[inline]
 pub(crate) fn dense_value(coef: &[f64], d: usize, i: usize, theta: f64) -> f64 {
     let t1 = 1.0 - theta;
-    coef[i]
-        + theta
-            * (coef[d + i]
-                + t1 * (coef[2 * d + i] + theta * (coef[3 * d + i] + t1 * coef[4 * d + i])))
+    if coef.len() == 5 * d {
+        let r = [
+            coef[i],
+            coef[d + i],
+            coef[2 * d + i],
+            coef[3 * d + i],
+            coef[4 * d + i],
+        ];
+        r[0] + theta * (r[1] + t1 * (r[2] + theta * (r[3] + t1 * r[4])))
+    } else {
+        let r: [f64; 8] = std::array::from_fn(|k| coef[k * d + i]);
+        r[0] + theta
+            * (r[1]
+                + t1 * (r[2]
+                    + theta * (r[3] + t1 * (r[4] + theta * (r[5] + t1 * (r[6] + theta * r[7]))))))
+    }
 }
 
-/// `d/dθ` of [`dense_value`].
+/// `d/dθ` of [`dense_value`] (inside out: `v_k = r_k + φ_k v_{k+1}` with `φ_k = θ` for even
+/// `k`, `1 − θ` for odd `k`, so `v_k' = ±v_{k+1} + φ_k v_{k+1}'`).
 #[inline]
 pub(crate) fn dense_slope(coef: &[f64], d: usize, i: usize, theta: f64) -> f64 {
-    let t1 = 1.0 - theta;
-    coef[d + i]
-        + (1.0 - 2.0 * theta) * coef[2 * d + i]
-        + theta * (2.0 - 3.0 * theta) * coef[3 * d + i]
-        + 2.0 * theta * t1 * (1.0 - 2.0 * theta) * coef[4 * d + i]
+    let w = coef.len() / d;
+    if w == 5 {
+        // closed form of the quartic (as before DOP853 came: identical rounding)
+        let t1 = 1.0 - theta;
+        return coef[d + i]
+            + (1.0 - 2.0 * theta) * coef[2 * d + i]
+            + theta * (2.0 - 3.0 * theta) * coef[3 * d + i]
+            + 2.0 * theta * t1 * (1.0 - 2.0 * theta) * coef[4 * d + i];
+    }
+    let (mut v, mut dv) = (coef[(w - 1) * d + i], 0.0);
+    for k in (0..w - 1).rev() {
+        let (phi, dphi) = if k % 2 == 0 {
+            (theta, 1.0)
+        } else {
+            (1.0 - theta, -1.0)
+        };
+        dv = dphi * v + phi * dv;
+        v = coef[k * d + i] + phi * v;
+    }
+    dv
+}
+
+/// Monomial coefficients `[a0, …, a7]` (`x = Σ a_k θ^k`) of component `i` of the nested form.
+pub(crate) fn dense_monomials(coef: &[f64], d: usize, i: usize) -> [f64; 8] {
+    let w = coef.len() / d;
+    let mut p = [0.0; 8];
+    p[0] = coef[(w - 1) * d + i];
+    for k in (0..w - 1).rev() {
+        // p ← r_k + φ_k p with φ_k = θ (even k) or 1 − θ (odd k)
+        let mut q = [0.0; 8];
+        for m in 0..7 {
+            if k % 2 == 0 {
+                q[m + 1] += p[m];
+            } else {
+                q[m] += p[m];
+                q[m + 1] -= p[m];
+            }
+        }
+        q[0] += coef[k * d + i];
+        p = q;
+    }
+    p
 }
 
 /// The ring buffer of dense steps after the initial function: `cap` slots of start time,
-/// step size and `5d` coefficients, the live ones being `head, head + 1, …` (mod `cap`).
+/// step size and `w d` coefficients, the live ones being `head, head + 1, …` (mod `cap`).
 #[derive(Clone, Debug)]
 pub(crate) struct History {
     d: usize,
+    /// Coefficient vectors per step (5 or 8).
+    w: usize,
     t0: f64,
     initial: InitialFunction,
     cap: usize,
@@ -93,10 +148,11 @@ pub(crate) struct History {
 }
 
 impl History {
-    pub(crate) fn new(d: usize, t0: f64, initial: InitialFunction) -> Self {
+    pub(crate) fn new(d: usize, w: usize, t0: f64, initial: InitialFunction) -> Self {
         let cap = 64;
         Self {
             d,
+            w,
             t0,
             initial,
             cap,
@@ -104,7 +160,7 @@ impl History {
             len: 0,
             starts: vec![0.0; cap],
             steps: vec![0.0; cap],
-            coefs: vec![0.0; cap * 5 * d],
+            coefs: vec![0.0; cap * w * d],
             hint: 0,
             scratch: vec![0.0; d],
         }
@@ -123,17 +179,16 @@ impl History {
     }
 
     fn grow(&mut self) {
-        let (d, cap) = (self.d, self.cap);
+        let (w, cap) = (self.w * self.d, self.cap);
         let new_cap = 2 * cap;
         let mut starts = vec![0.0; new_cap];
         let mut steps = vec![0.0; new_cap];
-        let mut coefs = vec![0.0; new_cap * 5 * d];
+        let mut coefs = vec![0.0; new_cap * w];
         for i in 0..self.len {
             let p = self.slot(i);
             starts[i] = self.starts[p];
             steps[i] = self.steps[p];
-            coefs[i * 5 * d..(i + 1) * 5 * d]
-                .copy_from_slice(&self.coefs[p * 5 * d..(p + 1) * 5 * d]);
+            coefs[i * w..(i + 1) * w].copy_from_slice(&self.coefs[p * w..(p + 1) * w]);
         }
         self.starts = starts;
         self.steps = steps;
@@ -142,14 +197,14 @@ impl History {
         self.head = 0;
     }
 
-    /// Append the step `[t, t + h]` with coefficients `coef` (`5d`) and drop the steps that
+    /// Append the step `[t, t + h]` with coefficients `coef` (`w d`) and drop the steps that
     /// end before `t + h − span`.
     pub(crate) fn push(&mut self, t: f64, h: f64, coef: &[f64], span: f64) {
         if self.len == self.cap {
             self.grow();
         }
         let p = self.slot(self.len);
-        let w = 5 * self.d;
+        let w = self.w * self.d;
         self.starts[p] = t;
         self.steps[p] = h;
         self.coefs[p * w..(p + 1) * w].copy_from_slice(coef);
@@ -162,7 +217,7 @@ impl History {
         }
     }
 
-    /// Number of stored steps (the memory footprint is `5d + 2` floats per step).
+    /// Number of stored steps (the memory footprint is `w d + 2` floats per step).
     pub(crate) fn len(&self) -> usize {
         self.len
     }
@@ -220,7 +275,7 @@ impl History {
         let i = self.locate(s);
         let p = self.slot(i);
         let theta = (s - self.starts[p]) / self.steps[p];
-        let c = &self.coefs[p * 5 * d..(p + 1) * 5 * d];
+        let c = &self.coefs[p * self.w * d..(p + 1) * self.w * d];
         for (j, o) in out.iter_mut().enumerate().take(d) {
             *o = dense_value(c, d, j, theta);
         }
@@ -237,10 +292,8 @@ impl History {
         let i = self.locate(s);
         let p = self.slot(i);
         let theta = (s - self.starts[p]) / self.steps[p];
-        let c = &self.coefs[p * 5 * d..(p + 1) * 5 * d];
-        let t1 = 1.0 - theta;
-        let r = [c[j], c[d + j], c[2 * d + j], c[3 * d + j], c[4 * d + j]];
-        r[0] + theta * (r[1] + t1 * (r[2] + theta * (r[3] + t1 * r[4])))
+        let c = &self.coefs[p * self.w * d..(p + 1) * self.w * d];
+        dense_value(c, d, j, theta)
     }
 
     /// `x_j(s)` for the components `j` listed in `which` into `out[j]`; the other entries of
@@ -258,12 +311,9 @@ impl History {
         let i = self.locate(s);
         let p = self.slot(i);
         let theta = (s - self.starts[p]) / self.steps[p];
-        let c = &self.coefs[p * 5 * d..(p + 1) * 5 * d];
-        let t1 = 1.0 - theta;
+        let c = &self.coefs[p * self.w * d..(p + 1) * self.w * d];
         for &j in which {
-            // `dense_value` with the five coefficients fetched through one bounds check
-            let r = [c[j], c[d + j], c[2 * d + j], c[3 * d + j], c[4 * d + j]];
-            out[j] = r[0] + theta * (r[1] + t1 * (r[2] + theta * (r[3] + t1 * r[4])));
+            out[j] = dense_value(c, d, j, theta);
         }
     }
 
@@ -278,7 +328,7 @@ impl History {
         let p = self.slot(i);
         let h = self.steps[p];
         let theta = (s - self.starts[p]) / h;
-        let c = &self.coefs[p * 5 * d..(p + 1) * 5 * d];
+        let c = &self.coefs[p * self.w * d..(p + 1) * self.w * d];
         for (j, o) in out.iter_mut().enumerate().take(d) {
             *o = dense_slope(c, d, j, theta) / h;
         }
@@ -298,7 +348,7 @@ impl History {
             if a + h < from && i + 1 < n {
                 continue;
             }
-            let coef = &self.coefs[p * 5 * d..(p + 1) * 5 * d];
+            let coef = &self.coefs[p * self.w * d..(p + 1) * self.w * d];
             let last = if i + 1 == n { 5 } else { 4 };
             for q in 0..last {
                 let theta = q as f64 / 4.0;
@@ -318,7 +368,7 @@ mod tests {
     /// and evaluation finds the right step (here: piecewise linear x = t).
     #[test]
     fn ring_buffer_keeps_the_span_and_finds_steps() {
-        let mut h = History::new(1, 0.0, InitialFunction::Constant(vec![0.0]));
+        let mut h = History::new(1, 5, 0.0, InitialFunction::Constant(vec![0.0]));
         let dt = 0.01;
         for k in 0..10_000 {
             let t = k as f64 * dt;

@@ -9,6 +9,10 @@
 //!   analytic Jacobian `∂f/∂x(t)`, delayed terms explicit through the history;
 //! * [`Method::Auto`] (default) — Dormand–Prince, switching to Rodas4 while Hairer's stiffness
 //!   test says the explicit method is stability-limited, and back.
+//! * [`Method::Explicit8`] — DOP853, order 8 with the order-7 continuous extension (`contd8`,
+//!   three more evaluations per step) as the history; [`Method::Auto8`] — DOP853 switching to
+//!   Rodas4 like `Auto`. Fewer steps at tight tolerances where the explicit method is
+//!   accuracy-limited, no gain where it is stability-limited (docs/perf/integrator.md).
 //!
 //! Steps are limited to the smallest delay, so stages never reach into the unknown part of
 //! the solution; the history is a ring buffer over `[t − τmax, t]`; the derivative jumps at

@@ -1,4 +1,5 @@
-//! The time stepper: Dormand–Prince 5(4) and Rodas4 for `x' = f(t, x(t), x(t − τ_1), …)`.
+//! The time stepper: Dormand–Prince 5(4), DOP853 and Rodas4 for
+//! `x' = f(t, x(t), x(t − τ_1), …)`.
 //!
 //! * Delayed arguments come from the dense [`History`](crate::history); the step size is
 //!   limited to `h ≤ τ_min`, so every stage's delayed time `t_n + c_i h − τ_k ≤ t_n` lies in
@@ -7,13 +8,18 @@
 //! * Discontinuities: the initial point `t0` and every switch of the system (see
 //!   [`Integrator::set_system`]) are jump points of a derivative; their propagations
 //!   `t_s + Σ_k n_k τ_k` with `1 ≤ Σ n_k ≤ 5` are breakpoints that steps end on exactly, so no
-//!   step (and no stage's delayed argument) straddles a low-order discontinuity.
+//!   step (and no stage's delayed argument) straddles a low-order discontinuity (for DOP853,
+//!   order 8, the jumps of derivatives 6–8 are not hit: their local error is `O(h^7)` or
+//!   smaller, below the tolerances in use).
 //! * Error control: `err = ‖e / (atol + rtol max(|x_n|, |x_{n+1}|))‖_rms`; Dormand–Prince uses
-//!   Hairer's PI controller (`dopri5`, β = 0.04), Rodas4 the predictive controller of
+//!   Hairer's PI controller (`dopri5`, β = 0.04), DOP853 the same controller with exponent ⅛
+//!   on `dop853`'s mixed 5th/3rd-order estimate, Rodas4 the predictive controller of
 //!   Gustafsson (`rodas`).
 //! * Stiffness: Hairer's test `h ρ̂ > 3.25` with `ρ̂ = ‖k7 − k6‖ / ‖x_{n+1} − Y6‖` on 15
 //!   accepted steps (interrupted by 6 non-stiff ones) switches [`Method::Auto`] to Rodas4;
 //!   Rodas4 switches back when `h ρ(J) < 2` on 20 consecutive steps (ρ by power iteration).
+//!   [`Method::Auto8`] does the same with DOP853 (`h ρ̂ > 6.1` from `k13 − k12`, back at
+//!   `h ρ(J) < 4`).
 //! * Rodas4 uses the analytic Jacobian `∂f/∂x(t)` of [`DelaySystem::jacobians`]; delayed terms
 //!   are explicit through the history, and `∂f/∂t = Σ_k ∂f/∂x(t−τ_k) · x'(t−τ_k)` (plus a
 //!   difference quotient in `t` when [`Options::explicit_time`] is set).
@@ -36,6 +42,18 @@ pub enum Method {
     Explicit,
     /// Rodas4 only.
     Rosenbrock,
+    /// DOP853 only: explicit Runge–Kutta of order 8 (error estimators of orders 5 and 3)
+    /// with the order-7 continuous extension as the history (3 more evaluations per step).
+    Explicit8,
+    /// DOP853 while it is not stiffness-limited, Rodas4 while it is.
+    Auto8,
+}
+
+impl Method {
+    /// Whether this stepper (or one it may switch to) stores order-7 dense output.
+    fn uses_dop853(self) -> bool {
+        matches!(self, Method::Explicit8 | Method::Auto8)
+    }
 }
 
 /// Numerical options, with documented defaults.
@@ -93,18 +111,29 @@ pub struct Stats {
     pub explicit_steps: u64,
     /// Accepted Rodas4 steps.
     pub rosenbrock_steps: u64,
+    /// Accepted DOP853 steps.
+    pub explicit8_steps: u64,
     /// Switches between the two methods.
     pub switches: u64,
 }
 
 impl Stats {
-    /// Which methods ran: `"explicit"`, `"rosenbrock"`, `"explicit+rosenbrock"` or `"none"`.
+    /// Which methods ran: `"explicit"` (Dormand–Prince), `"explicit8"` (DOP853),
+    /// `"rosenbrock"`, combinations joined by `+` (e.g. `"explicit+rosenbrock"`), or `"none"`.
     pub fn methods_used(&self) -> &'static str {
-        match (self.explicit_steps > 0, self.rosenbrock_steps > 0) {
-            (true, true) => "explicit+rosenbrock",
-            (true, false) => "explicit",
-            (false, true) => "rosenbrock",
-            (false, false) => "none",
+        match (
+            self.explicit_steps > 0,
+            self.explicit8_steps > 0,
+            self.rosenbrock_steps > 0,
+        ) {
+            (true, false, true) => "explicit+rosenbrock",
+            (true, false, false) => "explicit",
+            (false, false, true) => "rosenbrock",
+            (false, true, false) => "explicit8",
+            (false, true, true) => "explicit8+rosenbrock",
+            (true, true, false) => "explicit+explicit8",
+            (true, true, true) => "explicit+explicit8+rosenbrock",
+            (false, false, false) => "none",
         }
     }
 }
@@ -142,18 +171,11 @@ impl StepView<'_> {
         }
     }
 
-    /// Monomial coefficients `[a0, …, a4]` of component `i` of the dense output in
-    /// `θ = (s − t_prev)/(t − t_prev)`: `x_i = a0 + a1 θ + … + a4 θ⁴`.
-    pub fn poly(&self, i: usize) -> [f64; 5] {
-        let d = self.y.len();
-        let r = |k: usize| self.coef[k * d + i];
-        [
-            r(0),
-            r(1) + r(2),
-            -r(2) + r(3) + r(4),
-            -r(3) - 2.0 * r(4),
-            r(4),
-        ]
+    /// Monomial coefficients `[a0, …, a7]` of component `i` of the dense output in
+    /// `θ = (s − t_prev)/(t − t_prev)`: `x_i = a0 + a1 θ + … + a7 θ⁷` (degree 4 for
+    /// Dormand–Prince and Rodas4, whose higher coefficients are zero, 7 for DOP853).
+    pub fn poly(&self, i: usize) -> [f64; 8] {
+        crate::history::dense_monomials(self.coef, self.y.len(), i)
     }
 
     /// Component `i` of the derivative of the dense output at `s`.
@@ -256,8 +278,11 @@ impl<S: DelaySystem> Integrator<S> {
         initial.eval(t0, &mut y);
         let mode = match opts.method {
             Method::Rosenbrock => Method::Rosenbrock,
+            Method::Explicit8 | Method::Auto8 => Method::Explicit8,
             _ => Method::Explicit,
         };
+        // coefficient vectors per step of the dense output / history
+        let w = if opts.method.uses_dop853() { 8 } else { 5 };
         let mut it = Self {
             d,
             delays: Vec::new(),
@@ -269,7 +294,7 @@ impl<S: DelaySystem> Integrator<S> {
             f: vec![0.0; d],
             f_valid: false,
             h: opts.h_init.unwrap_or(0.0),
-            history: History::new(d, t0, initial),
+            history: History::new(d, w, t0, initial),
             breakpoints: Vec::new(),
             bp_next: 0,
             mode,
@@ -283,12 +308,12 @@ impl<S: DelaySystem> Integrator<S> {
             iasti: 0,
             nonsti: 0,
             calm: 0,
-            k: vec![0.0; 7 * d],
+            k: vec![0.0; 16 * d],
             ytmp: vec![0.0; d],
             y1: vec![0.0; d],
             xd: Vec::new(),
             hist_tmp: vec![0.0; d],
-            dense: vec![0.0; 5 * d],
+            dense: vec![0.0; w * d],
             jx: vec![0.0; d * d],
             jd: Vec::new(),
             lu: vec![0.0; d * d],
@@ -554,6 +579,7 @@ impl<S: DelaySystem> Integrator<S> {
                 (Method::Rosenbrock, 2) => self.rosenbrock_step::<2>(h),
                 (Method::Rosenbrock, 3) => self.rosenbrock_step::<3>(h),
                 (Method::Rosenbrock, _) => self.rosenbrock_step::<0>(h),
+                (Method::Explicit8, _) => self.dop853_step(h),
                 _ => self.dopri_step(h),
             };
             match trial {
@@ -580,6 +606,10 @@ impl<S: DelaySystem> Integrator<S> {
                         let t = self.t;
                         self.eval_rhs(t, Vec2::YtoF);
                         self.maybe_leave_rosenbrock();
+                    } else if self.mode == Method::Explicit8 {
+                        self.stats.explicit8_steps += 1;
+                        let d = self.d;
+                        self.f.copy_from_slice(&self.k[12 * d..13 * d]);
                     } else {
                         self.stats.explicit_steps += 1;
                         let d = self.d;
@@ -688,32 +718,12 @@ impl<S: DelaySystem> Integrator<S> {
                 }
                 self.dense[4 * d + i] = h * acc;
             }
-            // Hairer's stiffness detection
+            if self.dense.len() > 5 * d {
+                self.dense[5 * d..].fill(0.0);
+            }
+            // Hairer's stiffness detection: ρ̂ = ‖k7 − k6‖ / ‖y1 − Y6‖
             if self.opts.method == Method::Auto {
-                let (mut num, mut den) = (0.0, 0.0);
-                for i in 0..d {
-                    num += (self.k[6 * d + i] - self.k[5 * d + i]).powi(2);
-                    den += (self.y1[i] - self.ytmp[i]).powi(2);
-                }
-                if den > 0.0 {
-                    let hlamb = h * (num / den).sqrt();
-                    if hlamb > 3.25 {
-                        self.nonsti = 0;
-                        self.iasti += 1;
-                        if self.iasti >= 15 {
-                            self.mode = Method::Rosenbrock;
-                            self.stats.switches += 1;
-                            self.iasti = 0;
-                            self.calm = 0;
-                            self.ro_first = true;
-                        }
-                    } else {
-                        self.nonsti += 1;
-                        if self.nonsti >= 6 {
-                            self.iasti = 0;
-                        }
-                    }
-                }
+                self.stiffness_test(h, 6, 3.25);
             }
             self.h = hnew;
             Trial::Accepted
@@ -722,6 +732,107 @@ impl<S: DelaySystem> Integrator<S> {
             self.last_rejected = true;
             Trial::Rejected
         }
+    }
+
+    /// One DOP853 trial step of size `h` from `(t, y)` (Hairer's `dop853`: error
+    /// `h ‖e5‖² / (‖e5‖² + 0.01 ‖e3‖²)^½`, PI controller
+    /// `fac = err^(⅛ − 0.2β) / facold^β / 0.9 ∈ [1/6, 3]`, β = 0.04); on
+    /// acceptance `f(t + h, y1)` is `k[12]`, the three extra stages of `contd8` are evaluated
+    /// and the dense coefficients set (12 + 3 evaluations per accepted step, 11 per rejected).
+    fn dop853_step(&mut self, h: f64) -> Trial {
+        let d = self.d;
+        let t = self.t;
+        self.k[..d].copy_from_slice(&self.f);
+        // stages 2..12 (their inputs into ytmp: Y12 is kept for the stiffness test)
+        for s in 1..12 {
+            let row = D8_A[s - 1];
+            for i in 0..d {
+                let mut acc = 0.0;
+                for &(j, a) in row {
+                    acc += a * self.k[j * d + i];
+                }
+                self.ytmp[i] = self.y[i] + h * acc;
+            }
+            self.eval_rhs(t + D8_C[s] * h, Vec2::TmpToK(s));
+        }
+        let (mut e5, mut e3) = (0.0, 0.0);
+        for i in 0..d {
+            let mut acc = 0.0;
+            for &(j, a) in D8_A[11] {
+                acc += a * self.k[j * d + i];
+            }
+            self.y1[i] = self.y[i] + h * acc;
+            let sc = self.opts.atol + self.opts.rtol * self.y[i].abs().max(self.y1[i].abs());
+            let (mut a5, mut a3) = (0.0, 0.0);
+            for &(j, e) in &D8_E5 {
+                a5 += e * self.k[j * d + i];
+            }
+            for &(j, e) in &D8_E3 {
+                a3 += e * self.k[j * d + i];
+            }
+            e5 += (a5 / sc) * (a5 / sc);
+            e3 += (a3 / sc) * (a3 / sc);
+        }
+        let deno = e5 + 0.01 * e3;
+        let err = if deno > 0.0 {
+            h * e5 / (d as f64 * deno).sqrt()
+        } else {
+            0.0
+        };
+        if !err.is_finite() || !self.y1.iter().all(|v| v.is_finite()) {
+            return Trial::NotFinite;
+        }
+        const SAFE: f64 = 0.9;
+        // PI control with β = 0.04 (`dop853` allows it, default 0): at the stability limit
+        // of the bristle mode it cut rejections 3× on the pure-slip benchmark
+        const BETA: f64 = 0.04;
+        let lerr = err.ln();
+        let fac11 = ((0.125 - 0.2 * BETA) * lerr).exp();
+        if err > 1.0 {
+            self.h = h / (fac11 / SAFE).min(3.0);
+            self.last_rejected = true;
+            return Trial::Rejected;
+        }
+        let mut hnew = h / (fac11 / self.facold_beta / SAFE).clamp(1.0 / 6.0, 3.0);
+        self.facold_beta = (BETA * lerr.max(LN_1E_4)).exp();
+        if self.last_rejected {
+            hnew = hnew.min(h);
+        }
+        self.last_rejected = false;
+        // FSAL stage at the new point, the stiffness test (`dop853`: ρ̂ from k13 − k12 and
+        // y1 − Y12, bound 6.1), then the three extra stages of the dense output
+        self.eval_rhs(t + h, Vec2::Y1ToK(12));
+        if self.opts.method == Method::Auto8 {
+            self.stiffness_test(h, 12, 6.1);
+        }
+        for s in 13..16 {
+            let row = D8_A[s - 1];
+            for i in 0..d {
+                let mut acc = 0.0;
+                for &(j, a) in row {
+                    acc += a * self.k[j * d + i];
+                }
+                self.ytmp[i] = self.y[i] + h * acc;
+            }
+            self.eval_rhs(t + D8_C[s] * h, Vec2::TmpToK(s));
+        }
+        for i in 0..d {
+            let ydiff = self.y1[i] - self.y[i];
+            let bspl = h * self.k[i] - ydiff;
+            self.dense[i] = self.y[i];
+            self.dense[d + i] = ydiff;
+            self.dense[2 * d + i] = bspl;
+            self.dense[3 * d + i] = ydiff - h * self.k[12 * d + i] - bspl;
+            for (q, row) in D8_D.iter().enumerate() {
+                let mut acc = 0.0;
+                for &(j, c) in row.iter() {
+                    acc += c * self.k[j * d + i];
+                }
+                self.dense[(4 + q) * d + i] = h * acc;
+            }
+        }
+        self.h = hnew;
+        Trial::Accepted
     }
 
     /// One Rodas4 trial step; same contract as [`Self::dopri_step`] (`f` is refreshed by the
@@ -839,8 +950,8 @@ impl<S: DelaySystem> Integrator<S> {
                 self.dense[d + i] = self.y1[i] - self.y[i];
                 self.dense[2 * d + i] = q3;
                 self.dense[3 * d + i] = q4;
-                self.dense[4 * d + i] = 0.0;
             }
+            self.dense[4 * d..].fill(0.0);
             self.h = hnew;
             Trial::Accepted
         } else {
@@ -850,16 +961,52 @@ impl<S: DelaySystem> Integrator<S> {
         }
     }
 
-    /// In [`Method::Auto`], go back to Dormand–Prince when `h ρ(J) < 2` on 20 steps in a row.
-    fn maybe_leave_rosenbrock(&mut self) {
-        if self.opts.method != Method::Auto {
-            return;
+    /// Hairer's stiffness test after an accepted explicit step: `h ρ̂ > bound` with
+    /// `ρ̂ = ‖k_last − k_{last−1}‖ / ‖y1 − ytmp‖` (the last two stages are both at `t + h`,
+    /// `ytmp` the input of stage `last − 1`) on 15 accepted steps, not interrupted by 6
+    /// non-stiff ones, switches to Rodas4.
+    fn stiffness_test(&mut self, h: f64, last: usize, bound: f64) {
+        let d = self.d;
+        let (mut num, mut den) = (0.0, 0.0);
+        for i in 0..d {
+            num += (self.k[last * d + i] - self.k[(last - 1) * d + i]).powi(2);
+            den += (self.y1[i] - self.ytmp[i]).powi(2);
         }
+        if den > 0.0 {
+            let hlamb = h * (num / den).sqrt();
+            if hlamb > bound {
+                self.nonsti = 0;
+                self.iasti += 1;
+                if self.iasti >= 15 {
+                    self.mode = Method::Rosenbrock;
+                    self.stats.switches += 1;
+                    self.iasti = 0;
+                    self.calm = 0;
+                    self.ro_first = true;
+                }
+            } else {
+                self.nonsti += 1;
+                if self.nonsti >= 6 {
+                    self.iasti = 0;
+                }
+            }
+        }
+    }
+
+    /// In [`Method::Auto`] / [`Method::Auto8`], go back to the explicit method when
+    /// `h ρ(J) < 2` (Dormand–Prince, real stability interval ≈ 3.3) or `< 4` (DOP853,
+    /// interval ≈ 6.1) on 20 steps in a row.
+    fn maybe_leave_rosenbrock(&mut self) {
+        let (back_to, bound) = match self.opts.method {
+            Method::Auto => (Method::Explicit, 2.0),
+            Method::Auto8 => (Method::Explicit8, 4.0),
+            _ => return,
+        };
         let rho = spectral_radius_estimate(self.d, &self.jx);
-        if self.h * rho < 2.0 {
+        if self.h * rho < bound {
             self.calm += 1;
             if self.calm >= 20 {
-                self.mode = Method::Explicit;
+                self.mode = back_to;
                 self.stats.switches += 1;
                 self.calm = 0;
                 self.iasti = 0;

@@ -49,7 +49,7 @@ fn decay_rate_matches_the_rightmost_root() {
         let (re, _) = lambert_rightmost(b, tau);
         let sys =
             LinearDde::new(Matrix::zeros(1), vec![(tau, Matrix::from_rows(&[&[-b]]))]).unwrap();
-        for method in [Method::Explicit, Method::Rosenbrock] {
+        for method in [Method::Explicit, Method::Rosenbrock, Method::Explicit8] {
             let o = Options {
                 method,
                 rtol: 1e-10,
@@ -98,27 +98,38 @@ fn stiff(k: f64) -> LinearDde {
 
 #[test]
 fn auto_switches_to_rodas4_when_stiff_and_saves_work() {
+    for (auto, explicit) in [
+        (Method::Auto, Method::Explicit),
+        (Method::Auto8, Method::Explicit8),
+    ] {
+        auto_against_explicit(auto, explicit);
+    }
+}
+
+fn auto_against_explicit(auto: Method, explicit: Method) {
     let p = Problem::new(
         stiff(1e4),
         0.0,
         20.0,
         InitialFunction::Constant(vec![0.0, 1.0]),
     );
-    let auto = solve(&p, &Options::default());
-    let expl = solve(
-        &p,
-        &Options {
-            method: Method::Explicit,
-            ..Options::default()
-        },
-    );
+    let with = |method| Options {
+        method,
+        ..Options::default()
+    };
+    let (auto, expl) = (solve(&p, &with(auto)), solve(&p, &with(explicit)));
     assert!(auto.status.is_ok() && expl.status.is_ok());
     assert!(
         auto.method_used.contains("rosenbrock"),
         "{}",
         auto.method_used
     );
-    assert_eq!(expl.method_used, "explicit");
+    assert!(
+        expl.method_used.starts_with("explicit"),
+        "{}",
+        expl.method_used
+    );
+    assert!(!expl.method_used.contains("rosenbrock"));
     assert!(
         auto.stats.rhs_evals * 5 < expl.stats.rhs_evals,
         "{:?} vs {:?}",
@@ -227,7 +238,7 @@ fn history_memory_is_bounded_by_the_delay() {
 fn work_statistics() {
     let mut snap = String::new();
     let p = Problem::new(scalar(1.0), 0.0, 10.0, InitialFunction::Constant(vec![1.0]));
-    for m in [Method::Explicit, Method::Rosenbrock] {
+    for m in [Method::Explicit, Method::Rosenbrock, Method::Explicit8] {
         let s = solve(
             &p,
             &Options {
@@ -245,6 +256,14 @@ fn work_statistics() {
     );
     let s = solve(&p, &Options::default());
     snap += &format!("stiff k = 1e4, Auto ({}): {:?}\n", s.method_used, s.stats);
+    let s = solve(
+        &p,
+        &Options {
+            method: Method::Auto8,
+            ..Options::default()
+        },
+    );
+    snap += &format!("stiff k = 1e4, Auto8 ({}): {:?}\n", s.method_used, s.stats);
     insta::assert_snapshot!(snap);
 }
 
@@ -272,7 +291,7 @@ mod properties {
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(24))]
-        /// Two independent methods agree on random scalar DDEs x' = a x + b x(t − τ) with a
+        /// Three independent methods agree on random scalar DDEs x' = a x + b x(t − τ) with a
         /// non-constant history, at tight tolerances, to a tolerance-scaled bound.
         #[test]
         fn dormand_prince_and_rodas4_agree(
@@ -285,11 +304,14 @@ mod properties {
             let tight = |m| Options { method: m, rtol: 1e-10, atol: 1e-12, ..Options::default() };
             let e = solve(&p, &tight(Method::Explicit));
             let r = solve(&p, &tight(Method::Rosenbrock));
-            prop_assert!(e.status.is_ok() && r.status.is_ok());
+            let e8 = solve(&p, &tight(Method::Explicit8));
+            prop_assert!(e.status.is_ok() && r.status.is_ok() && e8.status.is_ok());
             prop_assert_eq!(e.times.len(), r.times.len());
+            prop_assert_eq!(e.times.len(), e8.times.len());
             let scale = e.states.iter().map(|x| x[0].abs()).fold(1.0, f64::max);
-            for (x, y) in e.states.iter().zip(&r.states) {
+            for ((x, y), z) in e.states.iter().zip(&r.states).zip(&e8.states) {
                 prop_assert!((x[0] - y[0]).abs() <= 1e-7 * scale, "{} vs {}", x[0], y[0]);
+                prop_assert!((x[0] - z[0]).abs() <= 1e-7 * scale, "{} vs {}", x[0], z[0]);
             }
         }
     }

@@ -48,7 +48,13 @@ fn opts(method: Method, rtol: f64, atol: f64) -> Options {
 #[test]
 fn default_tolerances_meet_3e_5() {
     let exact = Exact::new(10.0, |_| 1.0);
-    for m in [Method::Explicit, Method::Rosenbrock, Method::Auto] {
+    for m in [
+        Method::Explicit,
+        Method::Rosenbrock,
+        Method::Auto,
+        Method::Explicit8,
+        Method::Auto8,
+    ] {
         let e = linf_error(
             &Options {
                 method: m,
@@ -69,6 +75,8 @@ fn tight_tolerances_meet_1e_10() {
     assert!(e <= 1e-10, "explicit: {e:e}");
     let e = linf_error(&opts(Method::Rosenbrock, 1e-12, 1e-12), &exact, 10.0, None);
     assert!(e <= 1e-10, "rosenbrock: {e:e}");
+    let e = linf_error(&opts(Method::Explicit8, 1e-12, 1e-12), &exact, 10.0, None);
+    assert!(e <= 1e-10, "explicit8: {e:e}");
 }
 
 /// Fixed steps h = 1/n (tolerances so loose that no step is rejected or changed) on
@@ -121,7 +129,7 @@ fn a_switch_of_the_system_is_exact() {
     // a = 1 until t = 2.5, then a = 2: the switch and its propagations 3.5, 4.5, … are
     // breakpoints; the method-of-steps solution has the same pieces.
     let exact = Exact::new(10.0, |k| if k < 5 { 1.0 } else { 2.0 });
-    for m in [Method::Explicit, Method::Rosenbrock] {
+    for m in [Method::Explicit, Method::Rosenbrock, Method::Explicit8] {
         let e = linf_error(&opts(m, 1e-10, 1e-10), &exact, 10.0, Some((2.5, 2.0)));
         assert!(e <= 1e-8, "{m:?}: {e:e}");
     }
@@ -137,4 +145,12 @@ fn sampled_output_follows_the_exact_solution() {
     for (t, x) in sol.times.iter().zip(&sol.states) {
         assert!((x[0] - exact.at(*t)).abs() < 1e-8, "t = {t}");
     }
+}
+
+/// DOP853 with fixed steps h = 1, ½, ⅓, ¼, ⅙ (h ≤ τ = 1): order 8 needs the order-7 dense
+/// history as well as the order-8 step.
+#[test]
+fn dop853_converges_with_order_8() {
+    let p = measured_order(Method::Explicit8, &[1, 2, 3, 4, 6]);
+    assert!((7.5..8.7).contains(&p), "order {p}");
 }

@@ -5,9 +5,10 @@
 //! cargo run --release -p model --example integrator_bench [out_dir]
 //! ```
 //!
-//! Environment: `BENCH_RUNS` (timed runs, default 21), `BENCH_ONLY` (`Auto`, `Explicit` or
-//! `Rosenbrock`: only that method), `BENCH_NO_REF=1` (no reference run, errors NaN), for
-//! profiles and instruction counts.
+//! Environment: `BENCH_RUNS` (timed runs, default 21), `BENCH_ONLY` (`Auto`, `Explicit`,
+//! `Rosenbrock` or `Explicit8`: only that method), `BENCH_NO_REF=1` (no reference run, errors
+//! NaN), for profiles and instruction counts; `BENCH_EXTRA=Explicit8@1e-9,Auto@1e-7` adds
+//! runs (method@tolerance).
 //!
 //! For each case (kc1 = 2, vb = 0.18: stick-slip; kc1 = 9, vb = 0.1: small pure-slip cycle;
 //! t1 = 0.75, paper parameters otherwise; history = equilibrium + (0.01, 0, 0)) it integrates
@@ -65,25 +66,50 @@ fn main() -> std::io::Result<()> {
                 writeln!(f, "{:.17e},{:.17e},{:.17e},{:.17e}", r[0], r[1], r[2], r[3])?;
             }
         }
-        let runs = [
+        let extra: Vec<(Method, f64)> = std::env::var("BENCH_EXTRA")
+            .ok()
+            .map(|v| {
+                v.split(',')
+                    .filter_map(|r| {
+                        let (m, tol) = r.split_once('@')?;
+                        let m = match m {
+                            "Auto" => Method::Auto,
+                            "Explicit" => Method::Explicit,
+                            "Rosenbrock" => Method::Rosenbrock,
+                            "Explicit8" => Method::Explicit8,
+                            "Auto8" => Method::Auto8,
+                            _ => return None,
+                        };
+                        Some((m, tol.parse().ok()?))
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        let mut runs = vec![
             (Method::Auto, 1e-8),
             (Method::Explicit, 1e-8),
             (Method::Rosenbrock, 1e-8),
+            (Method::Explicit8, 1e-8),
             (Method::Auto, 3e-9),
             (Method::Explicit, 3e-9),
         ];
+        runs.extend(extra);
         for (method, tol) in runs {
             let o = opts(tol, method);
             let sim = simulate(&p, &[], &o);
             assert!(sim.status.is_ok(), "{}", sim.status);
-            let err = sim
-                .timeseries
-                .iter()
-                .zip(&reference.timeseries)
-                .filter(|(a, _)| a[0] >= 1.0)
-                .map(|(a, b)| (a[1] - b[1]).abs())
-                .fold(0.0, f64::max);
-            let err = if no_ref { f64::NAN } else { err };
+            // the issue's measure (t ≥ 1) and the error before phase drift accumulates
+            let err_over = |t_max: f64| {
+                let e = sim
+                    .timeseries
+                    .iter()
+                    .zip(&reference.timeseries)
+                    .filter(|(a, _)| a[0] >= 1.0 && a[0] <= t_max)
+                    .map(|(a, b)| (a[1] - b[1]).abs())
+                    .fold(0.0, f64::max);
+                if no_ref { f64::NAN } else { e }
+            };
+            let (err, err100) = (err_over(f64::INFINITY), err_over(100.0));
             if only.as_ref().is_some_and(|m| *m != format!("{method:?}")) {
                 continue;
             }
@@ -100,7 +126,7 @@ fn main() -> std::io::Result<()> {
             // is quantised: the mean over all runs is unbiased, a median is not
             let cpu_mean = cpu.iter().sum::<f64>() / timed as f64;
             println!(
-                "{name} {method:?} rtol=atol={tol:e}: method {} steps {} rejected {} rhs {} jac {} max|x err| {err:.3e} median wall {:.2} ms mean cpu {:.2} ms; summary {:?}",
+                "{name} {method:?} rtol=atol={tol:e}: method {} steps {} rejected {} rhs {} jac {} max|x err| {err:.3e} (t <= 100: {err100:.3e}) median wall {:.2} ms mean cpu {:.2} ms; summary {:?}",
                 sim.method,
                 sim.steps,
                 sim.rejected,

@@ -23,6 +23,10 @@ pub enum Method {
     Explicit,
     /// L-stable Rosenbrock (linearly implicit) method.
     Rosenbrock,
+    /// Explicit Runge–Kutta of order 8 (DOP853) with an order-7 continuous extension.
+    Explicit8,
+    /// DOP853 while not stiffness-limited, the Rosenbrock method while it is.
+    Auto8,
 }
 
 /// One change of the parameter schedule: from time `t` on, parameter `name` takes `value`.
@@ -475,7 +479,7 @@ impl Accumulator {
     /// the stick tolerance (no stick time, no sign change of `vr`), `u` stays inside the
     /// extrema seen so far, and `x` stays on one side of `m` without an upward crossing at
     /// the first panel end. Most steps of a long run are of this kind.
-    fn panels_needed(&self, px: &[f64; 5], pu: &[f64; 5], m: f64) -> bool {
+    fn panels_needed(&self, px: &Poly, pu: &Poly, m: f64) -> bool {
         let (rx, ru) = (abs_sum(px), abs_sum(pu));
         let ex = 1e-12 * (px[0].abs() + rx + m.abs());
         let eu = 1e-12 * (pu[0].abs() + ru + self.vb.abs());
@@ -612,31 +616,38 @@ impl Accumulator {
     }
 }
 
-/// `p(θ) = p0 + p1 θ + … + p4 θ⁴`.
-#[inline]
+/// Monomial coefficients `p0..p7` of a step's dense output in `θ ∈ [0, 1]` (degree 4 for
+/// Dormand–Prince and Rodas4, 7 for DOP853).
+type Poly = [f64; 8];
+
 /// `Σ_{k≥1} |a_k|`: a bound of `|p(θ) − a0|` on `θ ∈ [0, 1]`.
-fn abs_sum(p: &[f64; 5]) -> f64 {
-    p[1].abs() + p[2].abs() + p[3].abs() + p[4].abs()
+fn abs_sum(p: &Poly) -> f64 {
+    p[1..].iter().map(|a| a.abs()).sum()
 }
 
-fn horner(p: &[f64; 5], th: f64) -> f64 {
-    (((p[4] * th + p[3]) * th + p[2]) * th + p[1]) * th + p[0]
+/// `p(θ) = p0 + p1 θ + … + p7 θ⁷`.
+#[inline]
+fn horner(p: &Poly, th: f64) -> f64 {
+    p.iter().rev().fold(0.0, |acc, &c| acc * th + c)
 }
 
 /// `p'(θ)`.
 #[inline]
-fn horner_slope(p: &[f64; 5], th: f64) -> f64 {
-    ((4.0 * p[4] * th + 3.0 * p[3]) * th + 2.0 * p[2]) * th + p[1]
+fn horner_slope(p: &Poly, th: f64) -> f64 {
+    (1..8).rev().fold(0.0, |acc, k| acc * th + k as f64 * p[k])
 }
 
 /// `∫_0^θ p`.
 #[inline]
-fn antiderivative(p: &[f64; 5], th: f64) -> f64 {
-    ((((p[4] / 5.0 * th + p[3] / 4.0) * th + p[2] / 3.0) * th + p[1] / 2.0) * th + p[0]) * th
+fn antiderivative(p: &Poly, th: f64) -> f64 {
+    (0..8)
+        .rev()
+        .fold(0.0, |acc, k| acc * th + p[k] / (k + 1) as f64)
+        * th
 }
 
 /// A root of `p'` in `[lo, hi]` where it changes sign, by bisection.
-fn slope_root(p: &[f64; 5], lo: f64, hi: f64) -> Option<f64> {
+fn slope_root(p: &Poly, lo: f64, hi: f64) -> Option<f64> {
     let (fl, fh) = (horner_slope(p, lo), horner_slope(p, hi));
     if hi <= lo || fl == 0.0 || fl.signum() == fh.signum() {
         return None;
@@ -723,6 +734,8 @@ pub fn simulate(p: &Params, schedule: &[ScheduleChange], opts: &SimulationOption
             Method::Auto => integrator::Method::Auto,
             Method::Explicit => integrator::Method::Explicit,
             Method::Rosenbrock => integrator::Method::Rosenbrock,
+            Method::Explicit8 => integrator::Method::Explicit8,
+            Method::Auto8 => integrator::Method::Auto8,
         },
         max_steps: opts.max_steps,
         history_span: span,

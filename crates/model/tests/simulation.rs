@@ -19,13 +19,14 @@ fn fig6_schedule() -> Vec<ScheduleChange> {
         .collect()
 }
 
-fn run_fig6(rtol: f64, atol: f64) -> Simulation {
+fn run_fig6(rtol: f64, atol: f64, method: Method) -> Simulation {
     let p = Params::paper(); // t1 = 0.75, vb = 0.18, kc1 = 0
     let opts = SimulationOptions {
         t_end: 750.0,
         settle: 600.0,
         rtol,
         atol,
+        method,
         segment_settle: Some(100.0),
         ..SimulationOptions::default()
     };
@@ -36,8 +37,14 @@ fn run_fig6(rtol: f64, atol: f64) -> Simulation {
 /// on the last 50 time units of its 150-unit segment).
 #[test]
 fn fig6_schedule_reproduces_the_paper() {
-    let sim = run_fig6(1e-6, 1e-9);
-    assert!(sim.status.is_ok(), "{}", sim.status);
+    for method in [Method::Auto, Method::Auto8] {
+        fig6_with(method);
+    }
+}
+
+fn fig6_with(method: Method) {
+    let sim = run_fig6(1e-6, 1e-9, method);
+    assert!(sim.status.is_ok(), "{method:?}: {}", sim.status);
     assert_eq!(sim.segments.len(), 5);
     for s in &sim.segments {
         eprintln!(
@@ -49,18 +56,18 @@ fn fig6_schedule_reproduces_the_paper() {
         let s = &sim.segments[k].summary;
         (s.stick, s.decayed)
     };
-    assert_eq!(kind(0), (true, false), "kc1 = 0 sticks");
-    assert_eq!(kind(1), (true, false), "kc1 = 2 sticks");
+    assert_eq!(kind(0), (true, false), "{method:?}: kc1 = 0 sticks");
+    assert_eq!(kind(1), (true, false), "{method:?}: kc1 = 2 sticks");
     for k in [2, 3] {
         let s = &sim.segments[k].summary;
         assert!(
             !s.stick && !s.decayed && s.period.is_some(),
-            "kc1 = {}: pure slip",
+            "{method:?}: kc1 = {}: pure slip",
             sim.segments[k].params.kc1
         );
         assert_eq!(s.stick_fraction, 0.0);
     }
-    assert_eq!(kind(4), (false, true), "kc1 = 5 decays");
+    assert_eq!(kind(4), (false, true), "{method:?}: kc1 = 5 decays");
     // the whole-run window [600, 750] is the kc1 = 5 segment
     assert!(sim.summary.decayed);
 }
@@ -149,11 +156,15 @@ fn decay_rate_matches_the_rightmost_root() {
 }
 
 /// Realistic bristle stiffness σ0 = 1e5 (bristle eigenvalue ≈ −σ0 vb/g(vb) ≈ −1.7e5): the run
-/// finishes with a modest number of steps because Auto switches to Rodas4, and its summary
-/// agrees with a tight-tolerance Rodas4 reference.
+/// finishes with a modest number of steps because Auto (and Auto8) switch to Rodas4, and its
+/// summary agrees with a tight-tolerance Rodas4 reference.
 #[test]
 fn stiff_bristles_sigma0_1e5() {
-    for kc1 in [2.0, 5.0] {
+    for (kc1, method) in [
+        (2.0, Method::Auto),
+        (5.0, Method::Auto),
+        (2.0, Method::Auto8),
+    ] {
         let p = Params {
             sigma0: 1e5,
             kc1,
@@ -162,6 +173,7 @@ fn stiff_bristles_sigma0_1e5() {
         let opts = SimulationOptions {
             t_end: 200.0,
             settle: 100.0,
+            method,
             ..SimulationOptions::default()
         };
         let sim = simulate(&p, &[], &opts);
@@ -176,7 +188,7 @@ fn stiff_bristles_sigma0_1e5() {
             },
         );
         eprintln!(
-            "kc1 = {kc1}: {} steps {} rhs {} rejected {}: {:?}",
+            "kc1 = {kc1} {method:?}: {} steps {} rhs {} rejected {}: {:?}",
             sim.method, sim.steps, sim.rhs_evals, sim.rejected, sim.summary
         );
         eprintln!(
@@ -337,7 +349,8 @@ fn timeseries_rows_are_on_the_output_grid() {
 /// Work of the Fig. 6 run at the default tolerances and of a stiff run (a change shows).
 #[test]
 fn work_statistics() {
-    let sim = run_fig6(1e-6, 1e-9);
+    let sim = run_fig6(1e-6, 1e-9, Method::Auto);
+    let sim8 = run_fig6(1e-6, 1e-9, Method::Auto8);
     let p = Params {
         sigma0: 1e5,
         kc1: 2.0,
@@ -358,5 +371,7 @@ fn work_statistics() {
             s.method, s.steps, s.rejected, s.rhs_evals, s.jac_evals
         )
     };
-    insta::assert_snapshot!(line("fig6", &sim) + &line("sigma0=1e5 kc1=2", &stiff));
+    insta::assert_snapshot!(
+        line("fig6", &sim) + &line("fig6 Auto8", &sim8) + &line("sigma0=1e5 kc1=2", &stiff)
+    );
 }
