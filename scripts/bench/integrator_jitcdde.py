@@ -11,7 +11,10 @@ t1 = 0.75 and the paper's parameters otherwise; history: the sliding equilibrium
 (0.01, 0, 0), constant; the derivative jump at t = 0 is handled with step_on_discontinuities.
 The solution is sampled every 0.5 like the Rust run; the error is max |x - x_ref| over the
 samples with t >= 1 against the Rust reference at rtol = atol = 1e-12 (the same measure the
-Rust example prints). Wall time excludes the one-off C compilation (reported separately) and
+Rust example prints), and, as a second column, over 1 <= t <= 100 only (before the phase
+drift of the limit cycle accumulates) and the median of the first measure over five initial
+histories (x offset 0.01 (1 + k/10), k = 0..4, references from the Rust example). JITCDDE_TOLS="1e-8,1e-7" sets the tolerances (default
+1e-8). Wall time excludes the one-off C compilation (reported separately) and
 is the median of 11 integrations; the thread's CPU time (time.thread_time) is reported too,
 as it is robust when other jobs share the machine. Steps and RHS evaluations come from an extra, instrumented
 run (3 evaluations per attempted step: BS3 with FSAL; no step is longer than the delay).
@@ -19,6 +22,7 @@ run (3 evaluations per attempted step: BS3 with FSAL; no step is longer than the
 
 import csv
 import math
+import os
 import statistics
 import sys
 import time
@@ -29,6 +33,7 @@ from jitcdde import jitcdde, t, y  # noqa: F401  (t kept for clarity of the mode
 
 PAPER = dict(t1=0.75, n0=1.0, xi=0.05, sigma0=100.0, sigma1=10.0, sigma2=0.0,
              mu_s=0.3, mu_k=0.1, vs=0.1)
+PERTURBED = 4
 CASES = [("stickslip", 2.0, 0.18), ("pureslip", 9.0, 0.1)]
 
 
@@ -50,13 +55,13 @@ def build(p):
     return dde, time.perf_counter() - t0
 
 
-def initial_state(p):
+def initial_state(p, dx=0.01):
     g = stribeck(p, p["vb"])
-    return [p["n0"] * (g + p["sigma2"] * p["vb"]) + 0.01, 0.0, g / p["sigma0"]]
+    return [p["n0"] * (g + p["sigma2"] * p["vb"]) + dx, 0.0, g / p["sigma0"]]
 
 
-def run(dde, p, tol, sample_times):
-    dde.constant_past(initial_state(p), time=0.0)
+def run(dde, p, tol, sample_times, dx=0.01):
+    dde.constant_past(initial_state(p, dx), time=0.0)
     dde.set_integration_parameters(rtol=tol, atol=tol)
     dde.step_on_discontinuities()
     return [dde.integrate(s)[0] for s in sample_times]
@@ -66,8 +71,8 @@ def main():
     # constant_past on a reused integrator warns that it replaces the old past: intended here
     warnings.filterwarnings("ignore", message="The spline already contains points")
     ref_dir = sys.argv[1] if len(sys.argv) > 1 else "target/bench"
-    tol = 1e-8
-    for name, kc1, vb in CASES:
+    tols = [float(v) for v in os.environ.get("JITCDDE_TOLS", "1e-8").split(",")]
+    for (name, kc1, vb), tol in ((c, tol) for c in CASES for tol in tols):
         p = dict(PAPER, kc1=kc1, vb=vb)
         with open(f"{ref_dir}/reference_{name}.csv") as fh:
             ref = [(float(r[0]), float(r[1])) for r in csv.reader(fh)]
@@ -89,6 +94,19 @@ def main():
         xs = run(dde, p, tol, times)
         del dde.try_single_step
         err = max(abs(a - b) for a, (_, b) in zip(xs, samples))
+        err100 = max(abs(a - b) for a, (s, b) in zip(xs, samples) if s <= 100.0)
+        # median over this and the perturbed histories x + 0.01 (1 + k/10), k = 1..4, each
+        # against its own reference (written by the Rust example)
+        errs = [err]
+        for k in range(1, PERTURBED + 1):
+            try:
+                with open(f"{ref_dir}/reference_{name}_p{k}.csv") as fh:
+                    ref_k = [float(r[1]) for r in csv.reader(fh) if float(r[0]) >= 1.0]
+            except FileNotFoundError:
+                break
+            xs_k = run(dde, p, tol, times, dx=0.01 * (1 + k / 10))
+            errs.append(max(abs(a - b) for a, b in zip(xs_k, ref_k)))
+        err_median = statistics.median(errs)
 
         walls, cpus = [], []
         for _ in range(11):
@@ -99,7 +117,8 @@ def main():
         med, cpu = statistics.median(walls), statistics.median(cpus)
         print(f"{name} jitcdde rtol=atol={tol:g}: steps {counts['accepted']} "
               f"rejected {counts['tries'] - counts['accepted']} rhs {3 * counts['tries']} "
-              f"max|x err| {err:.3e} median wall {med * 1e3:.1f} ms cpu {cpu * 1e3:.1f} ms "
+              f"max|x err| {err:.3e} (t <= 100: {err100:.3e}; median of {len(errs)} histories: "
+              f"{err_median:.3e}) median wall {med * 1e3:.1f} ms cpu {cpu * 1e3:.1f} ms "
               f"(compile {t_compile:.1f} s)",
               flush=True)
 

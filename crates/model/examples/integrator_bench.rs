@@ -19,12 +19,23 @@
 //! robust when other jobs share the machine; tick-quantised per run, hence the mean).
 
 use model::Params;
-use model::simulation::{Method, SimulationOptions, simulate};
+use model::simulation::{InitialHistory, Method, SimulationOptions, simulate};
 use std::io::Write;
 use std::time::Instant;
 
 /// Timed repetitions per configuration.
 const RUNS: usize = 21;
+/// Perturbed initial histories for the median error.
+const PERTURBED: usize = 4;
+
+/// max |x − x_ref| over the samples at t ≥ 1.
+fn max_err(a: &[[f64; 4]], b: &[[f64; 4]]) -> f64 {
+    a.iter()
+        .zip(b)
+        .filter(|(a, _)| a[0] >= 1.0)
+        .map(|(a, b)| (a[1] - b[1]).abs())
+        .fold(0.0, f64::max)
+}
 
 fn main() -> std::io::Result<()> {
     let out_dir = std::env::args()
@@ -66,6 +77,32 @@ fn main() -> std::io::Result<()> {
                 writeln!(f, "{:.17e},{:.17e},{:.17e},{:.17e}", r[0], r[1], r[2], r[3])?;
             }
         }
+        if !no_ref {
+            stiffness_floor(name, &p, &opts(1e-10, Method::Explicit));
+        }
+        // perturbed initial histories (x offset 0.01 (1 + k/10), k = 1..=PERTURBED) and their
+        // references, for the median error (a single history's error is a sample of the
+        // phase drift, see docs/perf/integrator.md)
+        let with_offset = |o: SimulationOptions, k: usize| SimulationOptions {
+            initial: InitialHistory::Equilibrium {
+                perturbation: [0.01 * (1.0 + k as f64 / 10.0), 0.0, 0.0],
+            },
+            ..o
+        };
+        let perturbed_refs: Vec<_> = if no_ref {
+            Vec::new()
+        } else {
+            (1..=PERTURBED)
+                .map(|k| simulate(&p, &[], &with_offset(opts(1e-12, Method::Explicit), k)))
+                .collect()
+        };
+        for (k, r) in perturbed_refs.iter().enumerate() {
+            let mut f =
+                std::fs::File::create(format!("{out_dir}/reference_{name}_p{}.csv", k + 1))?;
+            for r in &r.timeseries {
+                writeln!(f, "{:.17e},{:.17e},{:.17e},{:.17e}", r[0], r[1], r[2], r[3])?;
+            }
+        }
         let extra: Vec<(Method, f64)> = std::env::var("BENCH_EXTRA")
             .ok()
             .map(|v| {
@@ -95,6 +132,9 @@ fn main() -> std::io::Result<()> {
         ];
         runs.extend(extra);
         for (method, tol) in runs {
+            if only.as_ref().is_some_and(|m| *m != format!("{method:?}")) {
+                continue;
+            }
             let o = opts(tol, method);
             let sim = simulate(&p, &[], &o);
             assert!(sim.status.is_ok(), "{}", sim.status);
@@ -110,9 +150,18 @@ fn main() -> std::io::Result<()> {
                 if no_ref { f64::NAN } else { e }
             };
             let (err, err100) = (err_over(f64::INFINITY), err_over(100.0));
-            if only.as_ref().is_some_and(|m| *m != format!("{method:?}")) {
-                continue;
-            }
+            // median over the original and the perturbed histories of the measure
+            let mut errs: Vec<f64> = perturbed_refs
+                .iter()
+                .enumerate()
+                .map(|(k, r)| {
+                    let s = simulate(&p, &[], &with_offset(o.clone(), k + 1));
+                    max_err(&s.timeseries, &r.timeseries)
+                })
+                .chain([err])
+                .collect();
+            errs.sort_by(f64::total_cmp);
+            let err_median = errs[errs.len() / 2];
             let (mut wall, cpu): (Vec<f64>, Vec<f64>) = (0..timed)
                 .map(|_| {
                     let (t0, c0) = (Instant::now(), cpu_seconds());
@@ -126,12 +175,13 @@ fn main() -> std::io::Result<()> {
             // is quantised: the mean over all runs is unbiased, a median is not
             let cpu_mean = cpu.iter().sum::<f64>() / timed as f64;
             println!(
-                "{name} {method:?} rtol=atol={tol:e}: method {} steps {} rejected {} rhs {} jac {} max|x err| {err:.3e} (t <= 100: {err100:.3e}) median wall {:.2} ms mean cpu {:.2} ms; summary {:?}",
+                "{name} {method:?} rtol=atol={tol:e}: method {} steps {} rejected {} rhs {} jac {} max|x err| {err:.3e} (t <= 100: {err100:.3e}; median of {} histories: {err_median:.3e}) median wall {:.2} ms mean cpu {:.2} ms; summary {:?}",
                 sim.method,
                 sim.steps,
                 sim.rejected,
                 sim.rhs_evals,
                 sim.jac_evals,
+                errs.len(),
                 wall.get(timed / 2).map_or(f64::NAN, |w| w * 1e3),
                 cpu_mean * 1e3,
                 sim.summary
@@ -143,6 +193,46 @@ fn main() -> std::io::Result<()> {
         );
     }
     Ok(())
+}
+
+/// The bristle coefficient `a = σ0 |vr| / g(vr)` (`∂z'/∂z`) along the run, sampled every
+/// 0.005: its integral bounds the work of any explicit method from below, since a step of
+/// size `h` is stable only for `h a ≤ β` (β the real stability interval) — at least
+/// `∫ a dt / (β / s)` evaluations for `s` evaluations per step.
+fn stiffness_floor(name: &str, p: &Params, o: &SimulationOptions) {
+    let sim = simulate(
+        p,
+        &[],
+        &SimulationOptions {
+            output_interval: Some(0.005),
+            ..o.clone()
+        },
+    );
+    let a: Vec<f64> = sim
+        .timeseries
+        .iter()
+        .map(|r| {
+            let vr = p.vb - r[2];
+            p.sigma0 * vr.abs() / model::friction::stribeck(p, vr)
+        })
+        .collect();
+    let integral: f64 = a.windows(2).map(|w| 0.5 * (w[0] + w[1]) * 0.005).sum();
+    let max = a.iter().copied().fold(0.0, f64::max);
+    let min = a.iter().copied().fold(f64::INFINITY, f64::min);
+    // (name, real stability interval, evaluations per accepted step)
+    let floors: Vec<String> = [
+        ("Dormand-Prince", 3.31, 6.0),
+        ("DOP853", 6.1, 15.0),
+        ("Bogacki-Shampine", 2.51, 3.0),
+    ]
+    .iter()
+    .map(|(m, beta, s)| format!("{m} >= {:.0}", integral * s / beta))
+    .collect();
+    println!(
+        "{name} bristle coefficient a: min {min:.1} max {max:.1} mean {:.1}; explicit floor (RHS evaluations): {}",
+        integral / 1000.0,
+        floors.join(", ")
+    );
 }
 
 /// CPU time of this thread in seconds (first field of `/proc/thread-self/schedstat`, in ns);
