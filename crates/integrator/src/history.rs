@@ -109,6 +109,20 @@ pub(crate) fn dense_slope(coef: &[f64], d: usize, i: usize, theta: f64) -> f64 {
 /// Monomial coefficients `[a0, …, a7]` (`x = Σ a_k θ^k`) of component `i` of the nested form.
 pub(crate) fn dense_monomials(coef: &[f64], d: usize, i: usize) -> [f64; 8] {
     let w = coef.len() / d;
+    if w == 5 {
+        // the quartic, expanded by hand (the rounding of the code before DOP853)
+        let r = |k: usize| coef[k * d + i];
+        return [
+            r(0),
+            r(1) + r(2),
+            -r(2) + r(3) + r(4),
+            -r(3) - 2.0 * r(4),
+            r(4),
+            0.0,
+            0.0,
+            0.0,
+        ];
+    }
     let mut p = [0.0; 8];
     p[0] = coef[(w - 1) * d + i];
     for k in (0..w - 1).rev() {
@@ -363,6 +377,43 @@ impl History {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The nested form, its monomial expansion and its derivative agree (expansion evaluated
+    /// by Horner, derivative against a central difference), for 5 and 8 coefficient vectors.
+    #[test]
+    fn nested_form_monomials_and_slope_agree() {
+        let d = 2;
+        for w in [5, 8] {
+            let coef: Vec<f64> = (0..w * d)
+                .map(|k| ((k * 7 + 3) % 11) as f64 - 5.0)
+                .collect();
+            for i in 0..d {
+                let m = dense_monomials(&coef, d, i);
+                assert!(
+                    m[w..].iter().all(|&a| a == 0.0),
+                    "degree {} for w = {w}",
+                    m.len()
+                );
+                for q in 0..=10 {
+                    let th = q as f64 / 10.0;
+                    let v = dense_value(&coef, d, i, th);
+                    let horner = m.iter().rev().fold(0.0, |acc, &c| acc * th + c);
+                    assert!(
+                        (v - horner).abs() <= 1e-12 * 100.0,
+                        "w {w} θ {th}: {v} vs {horner}"
+                    );
+                    let e = 1e-6;
+                    let fd = (dense_value(&coef, d, i, th + e) - dense_value(&coef, d, i, th - e))
+                        / (2.0 * e);
+                    let sl = dense_slope(&coef, d, i, th);
+                    assert!(
+                        (sl - fd).abs() <= 1e-6 * (1.0 + sl.abs()),
+                        "w {w} θ {th}: {sl} vs {fd}"
+                    );
+                }
+            }
+        }
+    }
 
     /// Pushing many steps keeps only the last `span`, across ring wrap-arounds and growth,
     /// and evaluation finds the right step (here: piecewise linear x = t).

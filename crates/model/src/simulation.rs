@@ -479,7 +479,7 @@ impl Accumulator {
     /// the stick tolerance (no stick time, no sign change of `vr`), `u` stays inside the
     /// extrema seen so far, and `x` stays on one side of `m` without an upward crossing at
     /// the first panel end. Most steps of a long run are of this kind.
-    fn panels_needed(&self, px: &Poly, pu: &Poly, m: f64) -> bool {
+    fn panels_needed<const N: usize>(&self, px: &[f64; N], pu: &[f64; N], m: f64) -> bool {
         let (rx, ru) = (abs_sum(px), abs_sum(pu));
         let ex = 1e-12 * (px[0].abs() + rx + m.abs());
         let eu = 1e-12 * (pu[0].abs() + ru + self.vb.abs());
@@ -493,6 +493,19 @@ impl Accumulator {
     }
 
     fn observe(&mut self, step: &StepView) {
+        let (px, pu) = (step.poly(0), step.poly(1));
+        if px[5..].iter().chain(&pu[5..]).all(|&a| a == 0.0) {
+            // quartic dense output (Dormand–Prince, Rodas4): the same arithmetic on five
+            // coefficients as before DOP853's degree 7 came
+            let q = |p: &Poly| -> [f64; 5] { std::array::from_fn(|k| p[k]) };
+            self.observe_poly(step, &q(&px), &q(&pu));
+        } else {
+            self.observe_poly(step, &px, &pu);
+        }
+    }
+
+    /// [`Self::observe`] with the monomial coefficients of x and u on the step.
+    fn observe_poly<const N: usize>(&mut self, step: &StepView, px: &[f64; N], pu: &[f64; N]) {
         let lo = step.t_prev.max(self.a);
         let hi = step.t.min(self.b);
         if hi <= lo && !(hi == lo && lo == self.a && !self.seen) {
@@ -500,19 +513,18 @@ impl Accumulator {
         }
         self.seen = true;
         let h = step.t - step.t_prev;
-        let (px, pu) = (step.poly(0), step.poly(1));
         let at = |s: f64| (s - step.t_prev) / h;
         let (th_lo, th_hi) = (at(lo), at(hi));
         // endpoints and interior extrema of x (where x' changes sign) and u (where u' does)
         for (s, th) in [(lo, th_lo), (hi, th_hi)] {
-            self.note_x(s, horner(&px, th));
-            self.note_u(horner(&pu, th));
+            self.note_x(s, horner(px, th));
+            self.note_u(horner(pu, th));
         }
-        if let Some(th) = slope_root(&px, th_lo, th_hi) {
-            self.note_x(step.t_prev + th * h, horner(&px, th));
+        if let Some(th) = slope_root(px, th_lo, th_hi) {
+            self.note_x(step.t_prev + th * h, horner(px, th));
         }
-        if let Some(th) = slope_root(&pu, th_lo, th_hi) {
-            self.note_u(horner(&pu, th));
+        if let Some(th) = slope_root(pu, th_lo, th_hi) {
+            self.note_u(horner(pu, th));
         }
         if hi <= lo {
             return;
@@ -523,52 +535,52 @@ impl Accumulator {
         let m = if self.elapsed > 0.0 {
             self.integral / self.elapsed
         } else {
-            horner(&px, th_lo)
+            horner(px, th_lo)
         };
-        if !self.panels_needed(&px, &pu, m) {
+        if !self.panels_needed(px, pu, m) {
             // nothing in the panel loop below can happen on this step; only the side of the
             // mean is carried on (the same on every panel end)
-            self.below = Some(px[0] + abs_sum(&px) < m);
-            self.integral += h * (antiderivative(&px, th_hi) - antiderivative(&px, th_lo));
+            self.below = Some(px[0] + abs_sum(px) < m);
+            self.integral += h * (antiderivative(px, th_hi) - antiderivative(px, th_lo));
             self.elapsed += hi - lo;
             return;
         }
         let mut prev_th = th_lo;
-        let mut prev_vr = self.vb - horner(&pu, th_lo);
+        let mut prev_vr = self.vb - horner(pu, th_lo);
         for q in 0..N {
             let th_mid = th_lo + (q as f64 + 0.5) * w;
             let th_end = th_lo + (q + 1) as f64 * w;
-            let u_mid = horner(&pu, th_mid);
+            let u_mid = horner(pu, th_mid);
             if (self.vb - u_mid).abs() <= self.stick_tol {
                 self.stick_time += w * h;
             }
             self.note_u(u_mid);
             // vr changing sign between samples has passed through 0: that is sticking too
-            let vr_end = self.vb - horner(&pu, th_end);
+            let vr_end = self.vb - horner(pu, th_end);
             if (prev_vr > 0.0 && vr_end < 0.0) || (prev_vr < 0.0 && vr_end > 0.0) {
                 self.stick = true;
             }
             prev_vr = vr_end;
             // upward crossing of the running mean: the side of the mean is remembered from
             // sample to sample, so a drift of the mean between steps cannot hide a crossing
-            let below = horner(&px, th_end) < m;
+            let below = horner(px, th_end) < m;
             if self.below == Some(true) && !below && self.crossings.len() < MAX_CROSSINGS {
                 let (mut l, mut r) = (prev_th, th_end);
-                if horner(&px, l) >= m {
+                if horner(px, l) >= m {
                     l = th_lo;
                 }
                 for _ in 0..50 {
                     let c = 0.5 * (l + r);
-                    if horner(&px, c) < m { l = c } else { r = c }
+                    if horner(px, c) < m { l = c } else { r = c }
                 }
                 let th = 0.5 * (l + r);
                 self.crossings
-                    .push((step.t_prev + th * h, m, horner_slope(&px, th) / h));
+                    .push((step.t_prev + th * h, m, horner_slope(px, th) / h));
             }
             self.below = Some(below);
             prev_th = th_end;
         }
-        self.integral += h * (antiderivative(&px, th_hi) - antiderivative(&px, th_lo));
+        self.integral += h * (antiderivative(px, th_hi) - antiderivative(px, th_lo));
         self.elapsed += hi - lo;
     }
 
@@ -621,33 +633,33 @@ impl Accumulator {
 type Poly = [f64; 8];
 
 /// `Σ_{k≥1} |a_k|`: a bound of `|p(θ) − a0|` on `θ ∈ [0, 1]`.
-fn abs_sum(p: &Poly) -> f64 {
+fn abs_sum<const N: usize>(p: &[f64; N]) -> f64 {
     p[1..].iter().map(|a| a.abs()).sum()
 }
 
-/// `p(θ) = p0 + p1 θ + … + p7 θ⁷`.
+/// `p(θ) = p0 + p1 θ + … + p_{N−1} θ^{N−1}`.
 #[inline]
-fn horner(p: &Poly, th: f64) -> f64 {
+fn horner<const N: usize>(p: &[f64; N], th: f64) -> f64 {
     p.iter().rev().fold(0.0, |acc, &c| acc * th + c)
 }
 
 /// `p'(θ)`.
 #[inline]
-fn horner_slope(p: &Poly, th: f64) -> f64 {
-    (1..8).rev().fold(0.0, |acc, k| acc * th + k as f64 * p[k])
+fn horner_slope<const N: usize>(p: &[f64; N], th: f64) -> f64 {
+    (1..N).rev().fold(0.0, |acc, k| acc * th + k as f64 * p[k])
 }
 
 /// `∫_0^θ p`.
 #[inline]
-fn antiderivative(p: &Poly, th: f64) -> f64 {
-    (0..8)
+fn antiderivative<const N: usize>(p: &[f64; N], th: f64) -> f64 {
+    (0..N)
         .rev()
         .fold(0.0, |acc, k| acc * th + p[k] / (k + 1) as f64)
         * th
 }
 
 /// A root of `p'` in `[lo, hi]` where it changes sign, by bisection.
-fn slope_root(p: &Poly, lo: f64, hi: f64) -> Option<f64> {
+fn slope_root<const N: usize>(p: &[f64; N], lo: f64, hi: f64) -> Option<f64> {
     let (fl, fh) = (horner_slope(p, lo), horner_slope(p, hi));
     if hi <= lo || fl == 0.0 || fl.signum() == fh.signum() {
         return None;
