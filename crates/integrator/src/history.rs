@@ -59,7 +59,7 @@ impl InitialFunction {
 
 /// `x(t_n + θ h)` of one step's dense polynomial, component `i`; `coef` holds `w` vectors of
 /// length `d` (`w = coef.len() / d`, 5 or 8).
-#[inline]
+#[inline(always)]
 pub(crate) fn dense_value(coef: &[f64], d: usize, i: usize, theta: f64) -> f64 {
     let t1 = 1.0 - theta;
     if coef.len() == 5 * d {
@@ -107,6 +107,7 @@ pub(crate) fn dense_slope(coef: &[f64], d: usize, i: usize, theta: f64) -> f64 {
 }
 
 /// Monomial coefficients `[a0, …, a7]` (`x = Σ a_k θ^k`) of component `i` of the nested form.
+#[inline]
 pub(crate) fn dense_monomials(coef: &[f64], d: usize, i: usize) -> [f64; 8] {
     let w = coef.len() / d;
     if w == 5 {

@@ -174,6 +174,7 @@ impl StepView<'_> {
     /// Monomial coefficients `[a0, …, a7]` of component `i` of the dense output in
     /// `θ = (s − t_prev)/(t − t_prev)`: `x_i = a0 + a1 θ + … + a7 θ⁷` (degree 4 for
     /// Dormand–Prince and Rodas4, whose higher coefficients are zero, 7 for DOP853).
+    #[inline]
     pub fn poly(&self, i: usize) -> [f64; 8] {
         crate::history::dense_monomials(self.coef, self.y.len(), i)
     }
