@@ -23,7 +23,12 @@ fn bench(c: &mut Criterion) {
             vb,
             ..Params::paper()
         };
-        for method in [Method::Auto, Method::Explicit] {
+        for method in [
+            Method::Auto,
+            Method::Explicit,
+            Method::Explicit8,
+            Method::Auto8,
+        ] {
             let opts = SimulationOptions {
                 t_end: 1000.0,
                 settle: 500.0,
