@@ -188,15 +188,23 @@ fn failures_are_values() {
             .unwrap(),
         ..p
     };
-    let s = solve(&p, &Options::default());
-    assert!(
-        matches!(
-            s.status,
-            Status::NotFinite { .. } | Status::StepTooSmall { .. }
-        ),
-        "{}",
-        s.status
-    );
+    for method in [Method::Auto, Method::Explicit8, Method::Auto8] {
+        let s = solve(
+            &p,
+            &Options {
+                method,
+                ..Options::default()
+            },
+        );
+        assert!(
+            matches!(
+                s.status,
+                Status::NotFinite { .. } | Status::StepTooSmall { .. }
+            ),
+            "{method:?}: {}",
+            s.status
+        );
+    }
     let p = Problem::new(
         scalar(1.0),
         0.0,
@@ -218,20 +226,23 @@ fn failures_are_values() {
 
 #[test]
 fn history_memory_is_bounded_by_the_delay() {
-    let mut it = Integrator::new(
-        scalar(0.5),
-        0.0,
-        InitialFunction::Constant(vec![1.0]),
-        Options {
-            h_max: 0.01,
-            ..Options::default()
-        },
-    );
-    it.advance_to(200.0, &mut |_| {});
-    assert!(it.status().is_ok());
-    assert!(it.stats().steps >= 20_000);
-    // τ = 1 and h = 0.01: about 100 steps, never O(t)
-    assert!(it.history_len() <= 102, "{}", it.history_len());
+    for method in [Method::Auto, Method::Explicit8] {
+        let mut it = Integrator::new(
+            scalar(0.5),
+            0.0,
+            InitialFunction::Constant(vec![1.0]),
+            Options {
+                h_max: 0.01,
+                method,
+                ..Options::default()
+            },
+        );
+        it.advance_to(200.0, &mut |_| {});
+        assert!(it.status().is_ok());
+        assert!(it.stats().steps >= 20_000);
+        // τ = 1 and h = 0.01: about 100 steps, never O(t)
+        assert!(it.history_len() <= 102, "{method:?}: {}", it.history_len());
+    }
 }
 
 #[test]
@@ -294,7 +305,7 @@ mod properties {
         /// Three independent methods agree on random scalar DDEs x' = a x + b x(t − τ) with a
         /// non-constant history, at tight tolerances, to a tolerance-scaled bound.
         #[test]
-        fn dormand_prince_and_rodas4_agree(
+        fn dormand_prince_rodas4_and_dop853_agree(
             a in -2.0..0.5f64, b in -2.0..2.0f64, tau in 0.2..2.0f64, w in 0.5..3.0f64,
         ) {
             let sys = LinearDde::new(Matrix::from_rows(&[&[a]]), vec![(tau, Matrix::from_rows(&[&[b]]))]).unwrap();
