@@ -1,7 +1,8 @@
 //! Simulation of the nonlinear LuGre DDE, eq. (7), with on-line steady-state summaries.
 //!
 //! [`simulate`] integrates eq. (7) with `crates/integrator` (Dormand–Prince 5(4), switching
-//! to Rodas4 when the bristle mode `≈ −σ0 vb/g(vb)` makes it stiff) through a
+//! to Rodas4 when the bristle mode `≈ −σ0 vb/g(vb)` makes it stiff; DOP853 on request,
+//! [`Method::Explicit8`] / [`Method::Auto8`]) through a
 //! piecewise-constant parameter schedule (Fig. 6 of the paper switches `kc1` at τ = 150, 300,
 //! 450, 600). Each switch is a breakpoint, and so are its propagations by the delay. The
 //! summaries ([`Summary`]) are accumulated step by step from the dense output over the
