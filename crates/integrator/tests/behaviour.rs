@@ -49,7 +49,7 @@ fn decay_rate_matches_the_rightmost_root() {
         let (re, _) = lambert_rightmost(b, tau);
         let sys =
             LinearDde::new(Matrix::zeros(1), vec![(tau, Matrix::from_rows(&[&[-b]]))]).unwrap();
-        for method in [Method::Explicit, Method::Rosenbrock] {
+        for method in [Method::Explicit, Method::Rosenbrock, Method::Explicit8] {
             let o = Options {
                 method,
                 rtol: 1e-10,
@@ -98,27 +98,38 @@ fn stiff(k: f64) -> LinearDde {
 
 #[test]
 fn auto_switches_to_rodas4_when_stiff_and_saves_work() {
+    for (auto, explicit) in [
+        (Method::Auto, Method::Explicit),
+        (Method::Auto8, Method::Explicit8),
+    ] {
+        auto_against_explicit(auto, explicit);
+    }
+}
+
+fn auto_against_explicit(auto: Method, explicit: Method) {
     let p = Problem::new(
         stiff(1e4),
         0.0,
         20.0,
         InitialFunction::Constant(vec![0.0, 1.0]),
     );
-    let auto = solve(&p, &Options::default());
-    let expl = solve(
-        &p,
-        &Options {
-            method: Method::Explicit,
-            ..Options::default()
-        },
-    );
+    let with = |method| Options {
+        method,
+        ..Options::default()
+    };
+    let (auto, expl) = (solve(&p, &with(auto)), solve(&p, &with(explicit)));
     assert!(auto.status.is_ok() && expl.status.is_ok());
     assert!(
         auto.method_used.contains("rosenbrock"),
         "{}",
         auto.method_used
     );
-    assert_eq!(expl.method_used, "explicit");
+    assert!(
+        expl.method_used.starts_with("explicit"),
+        "{}",
+        expl.method_used
+    );
+    assert!(!expl.method_used.contains("rosenbrock"));
     assert!(
         auto.stats.rhs_evals * 5 < expl.stats.rhs_evals,
         "{:?} vs {:?}",
@@ -177,15 +188,23 @@ fn failures_are_values() {
             .unwrap(),
         ..p
     };
-    let s = solve(&p, &Options::default());
-    assert!(
-        matches!(
-            s.status,
-            Status::NotFinite { .. } | Status::StepTooSmall { .. }
-        ),
-        "{}",
-        s.status
-    );
+    for method in [Method::Auto, Method::Explicit8, Method::Auto8] {
+        let s = solve(
+            &p,
+            &Options {
+                method,
+                ..Options::default()
+            },
+        );
+        assert!(
+            matches!(
+                s.status,
+                Status::NotFinite { .. } | Status::StepTooSmall { .. }
+            ),
+            "{method:?}: {}",
+            s.status
+        );
+    }
     let p = Problem::new(
         scalar(1.0),
         0.0,
@@ -207,27 +226,30 @@ fn failures_are_values() {
 
 #[test]
 fn history_memory_is_bounded_by_the_delay() {
-    let mut it = Integrator::new(
-        scalar(0.5),
-        0.0,
-        InitialFunction::Constant(vec![1.0]),
-        Options {
-            h_max: 0.01,
-            ..Options::default()
-        },
-    );
-    it.advance_to(200.0, &mut |_| {});
-    assert!(it.status().is_ok());
-    assert!(it.stats().steps >= 20_000);
-    // τ = 1 and h = 0.01: about 100 steps, never O(t)
-    assert!(it.history_len() <= 102, "{}", it.history_len());
+    for method in [Method::Auto, Method::Explicit8] {
+        let mut it = Integrator::new(
+            scalar(0.5),
+            0.0,
+            InitialFunction::Constant(vec![1.0]),
+            Options {
+                h_max: 0.01,
+                method,
+                ..Options::default()
+            },
+        );
+        it.advance_to(200.0, &mut |_| {});
+        assert!(it.status().is_ok());
+        assert!(it.stats().steps >= 20_000);
+        // τ = 1 and h = 0.01: about 100 steps, never O(t)
+        assert!(it.history_len() <= 102, "{method:?}: {}", it.history_len());
+    }
 }
 
 #[test]
 fn work_statistics() {
     let mut snap = String::new();
     let p = Problem::new(scalar(1.0), 0.0, 10.0, InitialFunction::Constant(vec![1.0]));
-    for m in [Method::Explicit, Method::Rosenbrock] {
+    for m in [Method::Explicit, Method::Rosenbrock, Method::Explicit8] {
         let s = solve(
             &p,
             &Options {
@@ -245,6 +267,14 @@ fn work_statistics() {
     );
     let s = solve(&p, &Options::default());
     snap += &format!("stiff k = 1e4, Auto ({}): {:?}\n", s.method_used, s.stats);
+    let s = solve(
+        &p,
+        &Options {
+            method: Method::Auto8,
+            ..Options::default()
+        },
+    );
+    snap += &format!("stiff k = 1e4, Auto8 ({}): {:?}\n", s.method_used, s.stats);
     insta::assert_snapshot!(snap);
 }
 
@@ -272,10 +302,10 @@ mod properties {
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(24))]
-        /// Two independent methods agree on random scalar DDEs x' = a x + b x(t − τ) with a
+        /// Three independent methods agree on random scalar DDEs x' = a x + b x(t − τ) with a
         /// non-constant history, at tight tolerances, to a tolerance-scaled bound.
         #[test]
-        fn dormand_prince_and_rodas4_agree(
+        fn dormand_prince_rodas4_and_dop853_agree(
             a in -2.0..0.5f64, b in -2.0..2.0f64, tau in 0.2..2.0f64, w in 0.5..3.0f64,
         ) {
             let sys = LinearDde::new(Matrix::from_rows(&[&[a]]), vec![(tau, Matrix::from_rows(&[&[b]]))]).unwrap();
@@ -285,11 +315,14 @@ mod properties {
             let tight = |m| Options { method: m, rtol: 1e-10, atol: 1e-12, ..Options::default() };
             let e = solve(&p, &tight(Method::Explicit));
             let r = solve(&p, &tight(Method::Rosenbrock));
-            prop_assert!(e.status.is_ok() && r.status.is_ok());
+            let e8 = solve(&p, &tight(Method::Explicit8));
+            prop_assert!(e.status.is_ok() && r.status.is_ok() && e8.status.is_ok());
             prop_assert_eq!(e.times.len(), r.times.len());
+            prop_assert_eq!(e.times.len(), e8.times.len());
             let scale = e.states.iter().map(|x| x[0].abs()).fold(1.0, f64::max);
-            for (x, y) in e.states.iter().zip(&r.states) {
+            for ((x, y), z) in e.states.iter().zip(&r.states).zip(&e8.states) {
                 prop_assert!((x[0] - y[0]).abs() <= 1e-7 * scale, "{} vs {}", x[0], y[0]);
+                prop_assert!((x[0] - z[0]).abs() <= 1e-7 * scale, "{} vs {}", x[0], z[0]);
             }
         }
     }
