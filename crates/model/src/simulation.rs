@@ -119,7 +119,11 @@ impl Default for SimulationOptions {
 /// `period`: upward crossings of `x` through its window mean `m` are detected on line against
 /// the running mean `m(t)` of `x` over `[a, t]` and moved to the final mean by one Newton
 /// step, `t_c += (m − m(t_c)) / x'(t_c)`; period = (last − first)/(n − 1) for n ≥ 2 crossings,
-/// `None` with fewer or when the amplitude is below `1e-6 max(1, |x_s|)`.
+/// `None` with fewer or when the amplitude is below `1e-6 max(1, |x_s|)`. A crossing where the
+/// running mean was still far from the final one, `|m − m(t_c)| > amplitude / 10` (at the
+/// start of the window the running mean follows `x` itself), is not a crossing of `m` and is
+/// dropped, as is one whose corrected time leaves the window: with a small slope there the
+/// Newton step would throw it anywhere.
 ///
 /// `decayed` (converged to the sliding equilibrium `x_s`): with `D_1, D_2, D_3` the largest
 /// `|x − x_s|` on the three thirds of the window, the motion has decayed if it never sticks
@@ -596,6 +600,7 @@ impl Accumulator {
         let corrected: Vec<f64> = self
             .crossings
             .iter()
+            .filter(|&&(_, m, _)| (mean - m).abs() <= 0.1 * amplitude)
             .map(|&(tc, m, slope)| {
                 if slope > 0.0 {
                     tc + (mean - m) / slope
@@ -603,6 +608,7 @@ impl Accumulator {
                     tc
                 }
             })
+            .filter(|&t| (self.a..=self.b).contains(&t))
             .collect();
         let period = if corrected.len() >= 2 && amplitude > floor {
             let n = corrected.len();

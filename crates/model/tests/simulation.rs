@@ -375,3 +375,40 @@ fn work_statistics() {
         line("fig6", &sim) + &line("fig6 Auto8", &sim8) + &line("sigma0=1e5 kc1=2", &stiff)
     );
 }
+
+/// Regression (smoke simulate job 1): kc1 = 5 (decaying) switched to 2 at τ = 20, window
+/// [20, 40]. The oscillation grows from ≈ 1e-3 with the rightmost root's frequency; the first
+/// upward crossing of the running mean at the window start (where the running mean is x
+/// itself) used to be "corrected" by a Newton step with a tiny slope to τ ≈ 37, giving a
+/// period of 0.86. The period must be 2π/Im λ of the rightmost root at kc1 = 2 (within 2 %).
+#[test]
+fn period_right_after_a_switch_is_that_of_the_growing_mode() {
+    let p = Params {
+        kc1: 5.0,
+        vb: 0.18,
+        t1: 0.75,
+        ..Params::paper()
+    };
+    let o = SimulationOptions {
+        t_end: 40.0,
+        settle: 20.0,
+        ..SimulationOptions::default()
+    };
+    let sim = simulate(
+        &p,
+        &[ScheduleChange {
+            t: 20.0,
+            name: "kc1".into(),
+            value: 2.0,
+        }],
+        &o,
+    );
+    assert!(sim.status.is_ok(), "{}", sim.status);
+    let period = sim.summary.period.expect("oscillating");
+    let root = rightmost_root(&Params { kc1: 2.0, ..p });
+    let want = 2.0 * std::f64::consts::PI / root.im;
+    assert!(
+        (period / want - 1.0).abs() < 0.02,
+        "period {period}, 2π/Im λ = {want}"
+    );
+}

@@ -19,7 +19,7 @@ pub struct Settings {
     pub rtol: f64,
     /// Absolute tolerance.
     pub atol: f64,
-    /// "auto", "explicit" or "rosenbrock".
+    /// "auto", "explicit", "rosenbrock", "explicit8" or "auto8".
     pub method: &'static str,
     /// Step budget.
     pub max_steps: u64,
@@ -37,7 +37,7 @@ pub struct Settings {
 }
 
 /// Method names accepted in configs.
-pub const METHODS: [&str; 3] = ["auto", "explicit", "rosenbrock"];
+pub const METHODS: [&str; 5] = ["auto", "explicit", "rosenbrock", "explicit8", "auto8"];
 
 impl Default for Settings {
     fn default() -> Self {
@@ -83,6 +83,8 @@ impl Settings {
             method: match self.method {
                 "explicit" => Method::Explicit,
                 "rosenbrock" => Method::Rosenbrock,
+                "explicit8" => Method::Explicit8,
+                "auto8" => Method::Auto8,
                 _ => Method::Auto,
             },
             max_steps: self.max_steps,
