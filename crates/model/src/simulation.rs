@@ -88,6 +88,10 @@ pub struct SimulationOptions {
     /// schedule, summarise `[s_k + segment_settle, s_{k+1}]` into [`Simulation::segments`]
     /// (`None`: no per-segment summaries).
     pub segment_settle: Option<f64>,
+    /// [`Simulation::final_history`] covers at least this long before the end, beyond the
+    /// largest delay of the run (a continuation that goes on to a longer delay needs that much
+    /// history) [0].
+    pub history_span: f64,
 }
 
 impl Default for SimulationOptions {
@@ -105,6 +109,7 @@ impl Default for SimulationOptions {
                 perturbation: [0.01, 0.0, 0.0],
             },
             segment_settle: None,
+            history_span: 0.0,
         }
     }
 }
@@ -309,6 +314,12 @@ pub fn validate_inputs(
             "finite and >= 0",
         )?;
     }
+    opt(
+        "history_span",
+        opts.history_span,
+        opts.history_span.is_finite() && opts.history_span >= 0.0,
+        "finite and >= 0",
+    )?;
     if let InitialHistory::Previous(snap) = &opts.initial {
         check_snapshot(snap)?;
     }
@@ -745,7 +756,10 @@ pub fn simulate(p: &Params, schedule: &[ScheduleChange], opts: &SimulationOption
             }))
         }
     };
-    let span = segments.iter().map(|(_, q)| q.t1).fold(0.0, f64::max);
+    let span = segments
+        .iter()
+        .map(|(_, q)| q.t1)
+        .fold(opts.history_span, f64::max);
     let iopts = Options {
         rtol: opts.rtol,
         atol: opts.atol,

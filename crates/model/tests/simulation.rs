@@ -412,3 +412,79 @@ fn period_right_after_a_switch_is_that_of_the_growing_mode() {
         "period {period}, 2π/Im λ = {want}"
     );
 }
+
+/// `history_span` makes the final snapshot reach back beyond the run's own delay (for a
+/// continuation into a longer delay), and the snapshot is the solution there: restarting a
+/// run with t1 = 1.5 from it agrees with one continuous run better than restarting from a
+/// snapshot that covers only the old delay 0.75 (extended as a constant).
+#[test]
+fn history_span_covers_a_longer_next_delay() {
+    let p = Params {
+        kc1: 2.0,
+        vb: 0.18,
+        t1: 0.75,
+        ..Params::paper()
+    };
+    let base = SimulationOptions {
+        t_end: 60.0,
+        settle: 40.0,
+        rtol: 1e-9,
+        atol: 1e-12,
+        ..SimulationOptions::default()
+    };
+    let short = simulate(&p, &[], &base);
+    let long = simulate(
+        &p,
+        &[],
+        &SimulationOptions {
+            history_span: 1.5,
+            ..base.clone()
+        },
+    );
+    assert!(short.status.is_ok() && long.status.is_ok());
+    let reach = |s: &Simulation| -s.final_history.times[0];
+    assert!(
+        reach(&short) >= 0.75 - 1e-12 && reach(&short) < 1.5,
+        "{}",
+        reach(&short)
+    );
+    assert!(reach(&long) >= 1.5 - 1e-12, "{}", reach(&long));
+    // the same trajectory either way: the longer span only keeps more of it
+    assert_eq!(short.summary, long.summary);
+    // reference: one run of 60 + 5 time units, t1 switched to 1.5 at τ = 60
+    let switched = simulate(
+        &p,
+        &[ScheduleChange {
+            t: 60.0,
+            name: "t1".into(),
+            value: 1.5,
+        }],
+        &SimulationOptions {
+            t_end: 65.0,
+            settle: 60.0,
+            ..base.clone()
+        },
+    );
+    let restart = |snap: &Simulation| {
+        simulate(
+            &Params { t1: 1.5, ..p },
+            &[],
+            &SimulationOptions {
+                t_end: 5.0,
+                settle: 0.0,
+                initial: InitialHistory::Previous(snap.final_history.clone()),
+                ..base.clone()
+            },
+        )
+    };
+    let (a, b) = (restart(&long), restart(&short));
+    assert!(a.status.is_ok() && b.status.is_ok());
+    let err = |s: &Simulation| (s.summary.x_max - switched.summary.x_max).abs();
+    assert!(
+        err(&a) < 1e-6,
+        "restart from the long snapshot: x_max {} vs {}",
+        a.summary.x_max,
+        switched.summary.x_max
+    );
+    assert!(err(&a) < err(&b), "long {} vs short {}", err(&a), err(&b));
+}

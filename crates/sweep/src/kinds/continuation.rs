@@ -1,7 +1,8 @@
 //! `continuation`: hysteresis by natural-parameter continuation of simulations (the stable
 //! branches of the paper's Figs. 4–5). The continued parameter is swept up through its values,
 //! then down through the same values in reverse; every run starts from the final history of
-//! the previous run (the first from the perturbed equilibrium).
+//! the previous run (the first from the perturbed equilibrium). When the delay `t1` is the
+//! continued parameter, every run keeps its history back to the longest delay of the chain.
 
 use super::simulate;
 use crate::grid::Values;
@@ -38,6 +39,13 @@ pub fn run(s: &Settings, job_id: u64, p: &Params) -> JobOutput {
     let mut previous = None;
     let mut failed_at: Option<String> = None;
     let width = simulate::columns().len();
+    // continuing in the delay: every run keeps history back to the longest delay of the chain,
+    // so the next run's initial function is the solution, not a constant extension
+    let history_span = if s.param == "t1" {
+        (0..n).map(|i| s.values.get(i)).fold(0.0, f64::max)
+    } else {
+        0.0
+    };
     for (direction, step, value) in order {
         let mut q = *p;
         q.set(s.param, value);
@@ -51,7 +59,7 @@ pub fn run(s: &Settings, job_id: u64, p: &Params) -> JobOutput {
             out.push(&q, "skipped", format!("not run: {at}"), cells);
             continue;
         }
-        let r = s.sim.run_from(&q, previous.take(), false);
+        let r = s.sim.run_from(&q, previous.take(), false, history_span);
         if r.status != "ok" {
             failed_at = Some(format!(
                 "the run at {} = {value} ({direction}, step {step}) failed",

@@ -74,7 +74,12 @@ pub(crate) struct Run {
 
 impl Settings {
     #[allow(clippy::needless_update)] // forward-compatible with fields the model adds
-    fn options(&self, initial: InitialHistory, with_series: bool) -> SimulationOptions {
+    fn options(
+        &self,
+        initial: InitialHistory,
+        with_series: bool,
+        history_span: f64,
+    ) -> SimulationOptions {
         SimulationOptions {
             t_end: self.t_end,
             settle: self.settle,
@@ -100,6 +105,7 @@ impl Settings {
             } else {
                 None
             },
+            history_span,
             // fields the model may add keep their defaults
             ..Default::default()
         }
@@ -122,6 +128,7 @@ impl Settings {
         p: &Params,
         previous: Option<model::simulation::HistorySnapshot>,
         with_series: bool,
+        history_span: f64,
     ) -> Run {
         let initial = match previous {
             None => InitialHistory::Equilibrium {
@@ -129,7 +136,11 @@ impl Settings {
             },
             Some(h) => InitialHistory::Previous(h),
         };
-        let sim = simulate(p, &self.schedule(), &self.options(initial, with_series));
+        let sim = simulate(
+            p,
+            &self.schedule(),
+            &self.options(initial, with_series, history_span),
+        );
         summarise(sim)
     }
 }
@@ -219,7 +230,7 @@ pub fn columns() -> Vec<Column> {
 
 /// One row (and the time series when asked for).
 pub fn run(s: &Settings, job_id: u64, p: &Params) -> JobOutput {
-    let r = s.run_from(p, None, true);
+    let r = s.run_from(p, None, true, 0.0);
     let mut out = JobOutput::empty(job_id);
     out.push(p, r.status, r.message, r.cells);
     out.timeseries = r.timeseries;
