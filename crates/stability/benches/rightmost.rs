@@ -55,12 +55,49 @@ fn bench(c: &mut Criterion) {
     let mut sp = Spectrum::default();
     for t1 in [0.75, 4.0] {
         let dde = paper_dde(2.0, t1);
+        // warm starts: the roots of this point, as a sweep would pass those of its neighbour
+        let guesses: Vec<_> = stability::rightmost_roots(&dde, &Options::default())
+            .expect("solves")
+            .roots
+            .iter()
+            .map(|r| r.value)
+            .collect();
         let cases = [
             ("adaptive_reduced", Options::default()),
+            (
+                "adaptive_reduced_dense",
+                Options {
+                    fast: false,
+                    ..Options::default()
+                },
+            ),
+            (
+                "adaptive_reduced_warm",
+                Options {
+                    guesses: guesses.clone(),
+                    ..Options::default()
+                },
+            ),
             (
                 "adaptive_reduced_1root",
                 Options {
                     roots: 1,
+                    ..Options::default()
+                },
+            ),
+            (
+                "adaptive_reduced_1root_dense",
+                Options {
+                    roots: 1,
+                    fast: false,
+                    ..Options::default()
+                },
+            ),
+            (
+                "adaptive_reduced_1root_warm",
+                Options {
+                    roots: 1,
+                    guesses: guesses[..1].to_vec(),
                     ..Options::default()
                 },
             ),
@@ -90,9 +127,10 @@ fn bench(c: &mut Criterion) {
         for (name, opts) in cases {
             rightmost_roots_with(&dde, &opts, &mut ws, &mut sp).expect("solves");
             eprintln!(
-                "t1 = {t1} {name}: N = {}, solves = {}, residual = {:.1e}, spurious = {}, roots = {:?}",
+                "t1 = {t1} {name}: N = {}, solves = {} (dense {}), residual = {:.1e}, spurious = {}, roots = {:?}",
                 sp.nodes,
                 sp.solves,
+                sp.dense_solves,
                 sp.residual,
                 sp.spurious,
                 sp.roots.iter().map(|r| r.value).collect::<Vec<_>>()

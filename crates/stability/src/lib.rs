@@ -8,6 +8,10 @@
 //!
 //! * [`generator`] — the full `d(N+1)` and the reduced `d + N·m` discretisation (only the `m`
 //!   delayed components carry a history; derivation in the module docs).
+//! * [`charpoly`] — with one delayed component, the characteristic polynomial of the reduced
+//!   generator, a rounding-guarded half-plane zero count and a zero finder: the fast route
+//!   that certifies the rightmost eigenvalues without a dense eigenvalue solve
+//!   ([`Options::fast`]; the dense solve is the fallback).
 //! * [`rightmost_roots`] / [`rightmost_roots_with`] — the one-call and the allocation-free
 //!   entry points; [`Options`] (documented defaults), [`Spectrum`] (roots, `n_unstable`,
 //!   `N`, residual, spurious count, status).
@@ -38,6 +42,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod charpoly;
 mod chebyshev;
 mod crossing;
 pub mod generator;

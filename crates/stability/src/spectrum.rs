@@ -27,6 +27,7 @@
 //! `n_unstable` counts it once per conjugate pair member.
 
 use crate::StabilityError;
+use crate::charpoly::CharPoly;
 use crate::generator::{Discretisation, GeneratorScratch, generator_dim};
 use dde::{Complex64, LinearDde, Status, complex_det, complex_det_and_derivative};
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -64,6 +65,17 @@ pub struct Options {
     /// resolves, `|s| τ_max ≤ resolution · N` (Chebyshev interpolation of `e^{sθ}` on an
     /// interval of length `τ_max` needs about `e|s|τ_max/4` nodes) [1.0].
     pub resolution: f64,
+    /// Try the certified characteristic-polynomial route before the dense eigenvalue solve
+    /// [true]: with exactly one delayed component, the reduced `Discretisation` and
+    /// `Eigensolver::Auto`, the rightmost eigenvalues of the generator are found as zeros of its
+    /// characteristic polynomial and certified complete by a half-plane zero count
+    /// ([`crate::charpoly`] docs); when the count cannot be established the dense solve runs
+    /// as before. The result has the same meaning either way.
+    pub fast: bool,
+    /// Starting points for the fast route's zero search, e.g. the roots at a neighbouring
+    /// parameter point of a sweep (warm start) [none]. They change the speed, not the result:
+    /// the zeros found are certified complete whatever the starts.
+    pub guesses: Vec<Complex64>,
 }
 
 /// Which dense eigenvalue solver computes the spectrum of the generator.
@@ -95,6 +107,8 @@ impl Default for Options {
             eigensolver: Eigensolver::Auto,
             settle_tol: 1e-4,
             resolution: 1.0,
+            fast: true,
+            guesses: Vec::new(),
         }
     }
 }
@@ -138,6 +152,17 @@ impl Options {
         if self.max_newton < 1 {
             return bad("max_newton", self.max_newton as f64, ">= 1");
         }
+        if let Some(g) = self
+            .guesses
+            .iter()
+            .find(|g| !(g.re.is_finite() && g.im.is_finite()))
+        {
+            return bad(
+                "guesses",
+                if g.re.is_finite() { g.im } else { g.re },
+                "finite",
+            );
+        }
         Ok(())
     }
 }
@@ -168,8 +193,11 @@ pub struct Spectrum {
     pub residual: f64,
     /// Candidates refined and dropped as spurious (in the last discretisation).
     pub spurious: usize,
-    /// Eigenvalue problems solved.
+    /// Discretisations evaluated (one per `N` tried), by either route.
     pub solves: usize,
+    /// Of `solves`, those that needed the dense eigenvalue solve (the fast route was not
+    /// applicable or could not certify its zeros).
+    pub dense_solves: usize,
     /// `Ok`, or `NoConvergence` if the adaptive `N` reached `max_nodes` without the rightmost
     /// roots settling (the roots of the last `N` are still reported).
     pub status: Status,
@@ -184,6 +212,7 @@ impl Default for Spectrum {
             residual: 0.0,
             spurious: 0,
             solves: 0,
+            dense_solves: 0,
             status: Status::Ok,
         }
     }
@@ -218,6 +247,11 @@ pub struct Workspace {
     det_m: Vec<Complex64>,
     det_dm: Vec<Complex64>,
     det_scratch: Vec<Complex64>,
+    poly: CharPoly,
+    zeros: Vec<Complex64>,
+    memo: Vec<Option<Option<Root>>>,
+    known: Vec<Complex64>,
+    prev_zeros: Vec<Complex64>,
 }
 
 impl std::fmt::Debug for Workspace {
@@ -246,6 +280,11 @@ impl Default for Workspace {
             det_m: Vec::new(),
             det_dm: Vec::new(),
             det_scratch: Vec::new(),
+            poly: CharPoly::default(),
+            zeros: Vec::new(),
+            memo: Vec::new(),
+            known: Vec::new(),
+            prev_zeros: Vec::new(),
         }
     }
 }
@@ -432,51 +471,244 @@ impl Workspace {
         })
     }
 
-    /// Refine the candidates of the last eigenvalue solve into `out`.
+    /// Refine the candidates of the last dense eigenvalue solve into `out`.
     fn refine(&mut self, dde: &LinearDde, opts: &Options, out: &mut Spectrum) {
-        out.roots.clear();
-        out.spurious = 0;
-        let mut leftmost_kept = f64::INFINITY;
-        for k in 0..self.cand.len() {
-            let c = self.cand[k];
-            if out.roots.len() >= opts.roots && c.re < 0.0 && c.re < leftmost_kept {
-                break;
+        let cand = std::mem::take(&mut self.cand);
+        refine_core(&cand, opts, out, &mut |k| {
+            self.newton(dde, cand[k], opts.tol, opts.max_newton)
+        });
+        finish(opts, out);
+        self.cand = cand;
+    }
+
+    /// One discretisation level with `n` intervals: the fast route if it applies and certifies,
+    /// else the dense eigenvalue solve; then refinement into `out`.
+    fn evaluate(
+        &mut self,
+        dde: &LinearDde,
+        n: usize,
+        opts: &Options,
+        out: &mut Spectrum,
+    ) -> Result<(), StabilityError> {
+        out.solves += 1;
+        out.nodes = n;
+        let fast = opts.fast
+            && opts.discretisation == Discretisation::Reduced
+            && opts.eigensolver == Eigensolver::Auto
+            && n <= FAST_MAX_NODES
+            && dde.dim() <= crate::charpoly::MAX_DIM
+            && !dde.terms().is_empty();
+        if fast
+            && let Some(j) = crate::charpoly::single_delayed(dde)
+            && self.fast_level(dde, n, j, opts, out)
+        {
+            finish(opts, out);
+            self.prev_zeros.clear();
+            self.prev_zeros.extend_from_slice(&self.zeros);
+            return Ok(());
+        }
+        out.dense_solves += 1;
+        self.eigenvalues(dde, n, opts.discretisation, opts.eigensolver)?;
+        self.refine(dde, opts, out);
+        self.prev_zeros.clear();
+        let k = self.cand.len().min(8);
+        self.prev_zeros.extend_from_slice(&self.cand[..k]);
+        Ok(())
+    }
+
+    /// The fast route at one level: find zeros of the characteristic polynomial `P_N` of the
+    /// reduced generator (Laguerre, from the guesses, the previous level's zeros, then 0) until
+    /// a Routh count certifies that they include every eigenvalue the dense route's refinement
+    /// would look at; refine them exactly as the dense route does (`refine_core`). `false`:
+    /// not certified (`out` is then overwritten by the dense route).
+    fn fast_level(
+        &mut self,
+        dde: &LinearDde,
+        n: usize,
+        j: usize,
+        opts: &Options,
+        out: &mut Spectrum,
+    ) -> bool {
+        self.poly.build(dde, n, j);
+        let scale = self.poly.scale;
+        let deg = self.poly.degree();
+        self.zeros.clear();
+        self.memo.clear();
+        self.known.clear();
+        let n_guess = opts.guesses.len();
+        let n_prev = self.prev_zeros.len();
+        let mut next_start = 0;
+        let mut found_new = true;
+        loop {
+            if found_new {
+                match self.certify(dde, opts, out) {
+                    Certificate::Complete => return true,
+                    Certificate::Incomplete => {}
+                    Certificate::Failed => return false,
+                }
             }
-            let root = self
-                .newton(dde, c, opts.tol, opts.max_newton)
-                .filter(|r| r.residual <= opts.residual_tol);
-            let Some(root) = root else {
-                out.spurious += 1;
+            if self.known.len() >= deg {
+                return false;
+            }
+            let (w0, last_resort) = if next_start < n_guess {
+                (opts.guesses[next_start] * scale, false)
+            } else if next_start < n_guess + n_prev {
+                (self.prev_zeros[next_start - n_guess] * scale, false)
+            } else {
+                (Complex64::new(0.0, 0.0), true)
+            };
+            next_start += 1;
+            // a start on a known zero would sit on a pole of the deflated function
+            let w0 = if self
+                .known
+                .iter()
+                .any(|z| (z - w0).norm() <= 1e-8 * w0.norm().max(1.0))
+            {
+                w0 + Complex64::new(1e-3, 1e-3) * w0.norm().max(1.0)
+            } else {
+                w0
+            };
+            let Some(z) = self.poly.laguerre(&self.known, w0, 60) else {
+                if last_resort {
+                    return false;
+                }
+                found_new = false;
                 continue;
             };
-            let dup_tol = 1e-6 * root.value.norm().max(1.0);
-            if out
-                .roots
-                .iter()
-                .any(|r| (r.value - root.value).norm() <= dup_tol)
-            {
-                out.spurious += 1;
-                continue;
+            found_new = true;
+            let z = if z.im.abs() <= 1e-9 * z.norm() {
+                Complex64::new(z.re, 0.0)
+            } else {
+                z
+            };
+            self.known.push(z);
+            if z.im != 0.0 {
+                self.known.push(z.conj());
             }
-            leftmost_kept = leftmost_kept.min(root.value.re);
-            out.roots.push(root);
+            let s = Complex64::new(z.re, z.im.abs()) / scale;
+            let pos = self.zeros.partition_point(|c| c.re >= s.re);
+            self.zeros.insert(pos, s);
+            self.memo.insert(pos, None);
         }
-        out.roots.sort_by(|a, b| {
-            b.value
-                .re
-                .total_cmp(&a.value.re)
-                .then(a.value.im.total_cmp(&b.value.im))
+    }
+
+    /// Refine the zeros found so far (memoised Newton) and check with a half-plane count
+    /// that no eigenvalue the dense route would have refined is missing.
+    fn certify(&mut self, dde: &LinearDde, opts: &Options, out: &mut Spectrum) -> Certificate {
+        let cand = std::mem::take(&mut self.zeros);
+        let mut memo = std::mem::take(&mut self.memo);
+        let stop = refine_core(&cand, opts, out, &mut |k| {
+            *memo[k].get_or_insert_with(|| self.newton(dde, cand[k], opts.tol, opts.max_newton))
         });
-        let n_pos = out.roots.iter().filter(|r| r.value.re > 0.0).count();
-        out.roots.truncate(opts.roots.max(n_pos));
-        out.n_unstable = out
+        self.zeros = cand;
+        self.memo = memo;
+        // the dense route stops at the first candidate with Re < min(0, leftmost kept) once
+        // `roots` roots are kept: every eigenvalue right of that threshold must be known
+        let threshold = match stop.at {
+            Some(i) => self.zeros[i].re,
+            None if out.roots.len() >= opts.roots => stop.leftmost.min(0.0),
+            None => return Certificate::Incomplete,
+        };
+        let t = threshold * self.poly.scale;
+        for rel in [1e-3, 3e-2] {
+            let sigma = t - rel * t.abs().max(1.0);
+            let Some(count) = self.poly.count_right(sigma) else {
+                continue;
+            };
+            let have = self.known.iter().filter(|z| z.re > sigma).count();
+            return match count.cmp(&have) {
+                std::cmp::Ordering::Equal => Certificate::Complete,
+                std::cmp::Ordering::Greater => Certificate::Incomplete,
+                std::cmp::Ordering::Less => Certificate::Failed,
+            };
+        }
+        Certificate::Failed
+    }
+}
+
+/// Outcome of [`Workspace::certify`].
+enum Certificate {
+    /// Every eigenvalue the refinement looks at is known.
+    Complete,
+    /// Some are missing: find more zeros.
+    Incomplete,
+    /// The count is unknown or contradicts the zeros found: use the dense route.
+    Failed,
+}
+
+/// Largest `N` for which the fast route is tried (the Routh array loses accuracy as the
+/// degree grows; above this it rarely certifies, see `docs/perf/stability.md`).
+const FAST_MAX_NODES: usize = 20;
+
+/// Where [`refine_core`] stopped.
+struct Stop {
+    /// Index of the candidate at which refinement stopped (`None`: all were refined).
+    at: Option<usize>,
+    /// Smallest real part of the kept roots (`+∞` if none).
+    leftmost: f64,
+}
+
+/// Refine candidates (`Im ≥ 0`, real part descending) in order into `out.roots` (unsorted,
+/// untruncated): `root_of(k)` is the Newton limit of candidate `k`. A candidate is kept if
+/// Newton converged with a small residual and it is not a root already kept; refinement stops
+/// once `roots` roots are kept and the next candidate lies left of both the imaginary axis and
+/// every kept root.
+fn refine_core(
+    cand: &[Complex64],
+    opts: &Options,
+    out: &mut Spectrum,
+    root_of: &mut dyn FnMut(usize) -> Option<Root>,
+) -> Stop {
+    out.roots.clear();
+    out.spurious = 0;
+    let mut leftmost_kept = f64::INFINITY;
+    for (k, c) in cand.iter().enumerate() {
+        if out.roots.len() >= opts.roots && c.re < 0.0 && c.re < leftmost_kept {
+            return Stop {
+                at: Some(k),
+                leftmost: leftmost_kept,
+            };
+        }
+        let root = root_of(k).filter(|r| r.residual <= opts.residual_tol);
+        let Some(root) = root else {
+            out.spurious += 1;
+            continue;
+        };
+        let dup_tol = 1e-6 * root.value.norm().max(1.0);
+        if out
             .roots
             .iter()
-            .filter(|r| r.value.re > 0.0)
-            .map(|r| if r.value.im == 0.0 { 1 } else { 2 })
-            .sum();
-        out.residual = out.roots.iter().fold(0.0, |m, r| m.max(r.residual));
+            .any(|r| (r.value - root.value).norm() <= dup_tol)
+        {
+            out.spurious += 1;
+            continue;
+        }
+        leftmost_kept = leftmost_kept.min(root.value.re);
+        out.roots.push(root);
     }
+    Stop {
+        at: None,
+        leftmost: leftmost_kept,
+    }
+}
+
+/// Sort and truncate the refined roots, count the unstable ones.
+fn finish(opts: &Options, out: &mut Spectrum) {
+    out.roots.sort_by(|a, b| {
+        b.value
+            .re
+            .total_cmp(&a.value.re)
+            .then(a.value.im.total_cmp(&b.value.im))
+    });
+    let n_pos = out.roots.iter().filter(|r| r.value.re > 0.0).count();
+    out.roots.truncate(opts.roots.max(n_pos));
+    out.n_unstable = out
+        .roots
+        .iter()
+        .filter(|r| r.value.re > 0.0)
+        .map(|r| if r.value.im == 0.0 { 1 } else { 2 })
+        .sum();
+    out.residual = out.roots.iter().fold(0.0, |m, r| m.max(r.residual));
 }
 
 fn same_roots(a: &[Root], b: &Spectrum, n_unstable_a: usize, tol: f64) -> bool {
@@ -515,29 +747,25 @@ pub fn rightmost_roots_with(
 ) -> Result<(), StabilityError> {
     opts.validate()?;
     out.solves = 0;
+    out.dense_solves = 0;
     out.status = Status::Ok;
+    ws.prev_zeros.clear();
     if dde.terms().is_empty() {
         ws.eigenvalues(dde, 1, opts.discretisation, opts.eigensolver)?;
         out.solves = 1;
+        out.dense_solves = 1;
         out.nodes = 0;
         ws.refine(dde, opts, out);
         return Ok(());
     }
     if let Some(n) = opts.nodes {
-        ws.eigenvalues(dde, n, opts.discretisation, opts.eigensolver)?;
-        out.solves = 1;
-        out.nodes = n;
-        ws.refine(dde, opts, out);
-        return Ok(());
+        return ws.evaluate(dde, n, opts, out);
     }
     let mut n = opts.min_nodes;
     let mut prev_unstable = 0;
     ws.prev.clear();
     loop {
-        ws.eigenvalues(dde, n, opts.discretisation, opts.eigensolver)?;
-        out.solves += 1;
-        out.nodes = n;
-        ws.refine(dde, opts, out);
+        ws.evaluate(dde, n, opts, out)?;
         let tau = dde.tau_max();
         let resolved = |r: &Root| r.value.norm() * tau <= opts.resolution * n as f64;
         // neither test counts before as many roots as requested were found: a coarse

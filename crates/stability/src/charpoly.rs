@@ -1,0 +1,505 @@
+//! The characteristic polynomial of the reduced generator when exactly one state component is
+//! delayed (`m = 1`, e.g. only `x` in the LuGre linearisation), a guarded half-plane zero count
+//! (Routh), and a zero finder (Laguerre with implicit deflation): the ingredients of the
+//! certified fast path of [`crate::rightmost_roots_with`] that avoids the dense eigenvalue
+//! solve.
+//!
+//! ## The polynomial
+//!
+//! Let component `j` be the only delayed one, `a_k = A_k e_j` (column `j` of `A_k`), and
+//! `x_k = 1 − 2τ_k/τ` the Chebyshev abscissa of `θ = −τ_k` (`τ = τ_max`). Work in the scaled
+//! variable `w = sτ/2`, in which the history rows of the reduced generator `X`
+//! ([`crate::generator`]) are parameter-free: an eigenvector `(φ_0, h)` of `X` with eigenvalue
+//! `s` satisfies
+//!
+//! ```text
+//! s φ_0   = A_0 φ_0 + Σ_k a_k p(x_k)                   (row 0, p: the interpolant of (φ_{0,j}, h))
+//! w p(x_i) = p'(x_i),  i = 1..N                        (history rows, D = d/dx on the nodes)
+//! ```
+//!
+//! so `p' − w p`, a polynomial of degree `N`, vanishes at the nodes `x_1, …, x_N`:
+//! `p' − w p = C ω` with `ω(x) = Π_{i=1}^{N} (x − x_i)`. Its polynomial solution is
+//! `p = −C Σ_{i=0}^{N} ω^{(i)} / w^{i+1}` (check: `p' − w p = C ω`), hence with `p(1) = φ_{0,j}`
+//!
+//! ```text
+//! p(x_k) = r_k(w) φ_{0,j},    r_k(w) = n_k(w) / δ(w),    n_k(w) = Σ_{i=0}^{N} ω^{(i)}(x_k) w^{N−i},
+//!                                                         δ(w)  = n(w) at x = 1.
+//! ```
+//!
+//! `r_k` is the collocation's rational approximation of `e^{−2w τ_k/τ} = e^{−sτ_k}`; `δ` is,
+//! up to the factor `ω(1)`, `det(wI − D_{1..N,1..N})`, the denominator cached per `N`, and so is
+//! `n_k` for `τ_k = τ` (`x_k = −1`, the LuGre case); other abscissae cost `O(N²)` per call. The
+//! derivatives `ω^{(i)}(x) = i! · [t^i] Π (t + x − x_i)` come from the Taylor coefficients of the
+//! product, multiplied out factor by factor.
+//!
+//! Row 0 then reads `(sI − A_0 − Σ_k a_k r_k e_jᵀ) φ_0 = 0`, a rank-one update of `sI − A_0`, and
+//! the matrix determinant lemma gives, with `Ã = (τ/2) A_0`, `ã_k = (τ/2) a_k`,
+//!
+//! ```text
+//! P_N(w) = p̃(w) δ(w) − Σ_k ũ_k(w) n_k(w),   p̃ = det(wI − Ã),   ũ_k = e_jᵀ adj(wI − Ã) ã_k,
+//! ```
+//!
+//! of degree `d + N` (leading coefficient `ω(1) > 0`): its zeros are exactly the eigenvalues of
+//! the reduced generator, `s = 2w/τ` (`det(sI − X) ∝ P_N`, by the Schur complement on the history
+//! block). `p̃` and `adj(wI − Ã) = Σ B_i w^{d−1−i}` come from the Faddeev–LeVerrier recursion
+//! (`d` is small; it is only used for `d ≤ 8`). Building `P_N` costs `O(d⁴ + dN + N²)` instead of
+//! the `O((d+N)³)` of a dense eigenvalue solve. `tests/charpoly.rs` checks its zeros against the
+//! eigenvalues of the generator.
+//!
+//! ## Rounding-error bounds and the guarded count
+//!
+//! Every coefficient is computed a second time by the same straight-line program on absolute
+//! values (`|Ã|`, `|x − x_i|`, no subtraction); for a program of depth `L` the computed
+//! coefficient then differs from the exact one by at most `γ_L` times that value
+//! (`γ_L = Lu/(1 − Lu)`, Higham, *Accuracy and Stability*, §3). The Taylor shift to a line
+//! `Re w = σ` (repeated synthetic division) is bounded the same way. The number of zeros right
+//! of the line is the number of sign changes in the first column of the Routh array of the
+//! shifted polynomial (Routh 1877; Gantmacher, *Theory of Matrices* II, ch. XV); every entry
+//! carries a first-order running error bound (Higham §3.3), and the count is reported only if
+//! each first-column entry exceeds its bound a hundredfold — so the count is that of every
+//! polynomial within the coefficient error bounds. Otherwise (a zero close to the line, or the
+//! Routh array's notorious error growth for larger `N`) the answer is "unknown" and the caller
+//! falls back to the dense eigenvalue solve.
+
+use crate::chebyshev::nodes_into;
+use dde::{Complex64, LinearDde};
+
+/// Unit roundoff.
+const U: f64 = f64::EPSILON / 2.0;
+
+/// Largest state dimension for which the Faddeev–LeVerrier recursion is used.
+pub(crate) const MAX_DIM: usize = 8;
+
+/// `γ_L = L u / (1 − L u)`.
+fn gamma(l: usize) -> f64 {
+    let lu = l as f64 * U;
+    lu / (1.0 - lu)
+}
+
+/// `ω^{(i)}(x)`, `i = 0..=N`, into `h` (so that `h` holds `n(w)` highest power first), and the
+/// same program on absolute values into `h_abs`. `diff(i)` is `x − x_i`.
+fn taylor_into(n: usize, diff: impl Fn(usize) -> f64, h: &mut [f64], h_abs: &mut [f64]) {
+    // lowest-first Taylor coefficients of Π (t + x − x_i)
+    h[..=n].fill(0.0);
+    h_abs[..=n].fill(0.0);
+    h[0] = 1.0;
+    h_abs[0] = 1.0;
+    for i in 1..=n {
+        let c = diff(i);
+        let ca = c.abs();
+        // multiply by (t + c): degree i
+        for k in (1..=i).rev() {
+            h[k] = h[k - 1] + c * h[k];
+            h_abs[k] = h_abs[k - 1] + ca * h_abs[k];
+        }
+        h[0] *= c;
+        h_abs[0] *= ca;
+    }
+    let mut f = 1.0;
+    for k in 1..=n {
+        f *= k as f64;
+        h[k] *= f;
+        h_abs[k] *= f;
+    }
+}
+
+/// Scratch and result of [`CharPoly::build`].
+#[derive(Clone, Debug, Default)]
+pub(crate) struct CharPoly {
+    cached_n: usize,
+    nodes: Vec<f64>,
+    delta: Vec<f64>,
+    delta_abs: Vec<f64>,
+    end: Vec<f64>,
+    end_abs: Vec<f64>,
+    nk: Vec<f64>,
+    nk_abs: Vec<f64>,
+    b: Vec<f64>,
+    b_abs: Vec<f64>,
+    ab: Vec<f64>,
+    ab_abs: Vec<f64>,
+    at: Vec<f64>,
+    adj_rows: Vec<f64>,
+    adj_rows_abs: Vec<f64>,
+    ptil: Vec<f64>,
+    ptil_abs: Vec<f64>,
+    u: Vec<f64>,
+    u_abs: Vec<f64>,
+    /// `P_N`, highest power first (degree `d + N`).
+    pub(crate) coef: Vec<f64>,
+    /// The same program on absolute values (rounding error ≤ `γ_depth · bound`).
+    pub(crate) bound: Vec<f64>,
+    /// Depth of the straight-line program that computed `coef`.
+    pub(crate) depth: usize,
+    /// `τ/2`: `w = scale · s`.
+    pub(crate) scale: f64,
+    shifted: Vec<f64>,
+    shifted_abs: Vec<f64>,
+    rows: [Vec<f64>; 3],
+    errs: [Vec<f64>; 3],
+}
+
+/// The single delayed component of `dde`, if exactly one is delayed.
+pub(crate) fn single_delayed(dde: &LinearDde) -> Option<usize> {
+    let d = dde.dim();
+    let mut found = None;
+    for c in 0..d {
+        if dde.terms().iter().any(|t| !t.a.column_is_zero(c)) {
+            if found.is_some() {
+                return None;
+            }
+            found = Some(c);
+        }
+    }
+    found
+}
+
+impl CharPoly {
+    /// Build `P_N` for `dde` (one delayed component `j`) with `n` Chebyshev intervals.
+    pub(crate) fn build(&mut self, dde: &LinearDde, n: usize, j: usize) {
+        let d = dde.dim();
+        let tau = dde.tau_max();
+        self.scale = 0.5 * tau;
+        if self.cached_n != n {
+            self.nodes.resize(n + 1, 0.0);
+            nodes_into(n, &mut self.nodes);
+            for v in [
+                &mut self.delta,
+                &mut self.delta_abs,
+                &mut self.end,
+                &mut self.end_abs,
+                &mut self.nk,
+                &mut self.nk_abs,
+            ] {
+                v.resize(n + 1, 0.0);
+            }
+            let h = std::f64::consts::PI / (2.0 * n as f64);
+            // x_0 − x_i and x_N − x_i to full relative accuracy (as the differentiation matrix)
+            let nd = |a: usize, i: usize| {
+                2.0 * (h * (i + a) as f64).sin() * (h * (i as f64 - a as f64)).sin()
+            };
+            taylor_into(n, |i| nd(0, i), &mut self.delta, &mut self.delta_abs);
+            taylor_into(n, |i| nd(n, i), &mut self.end, &mut self.end_abs);
+            self.cached_n = n;
+        }
+        // Faddeev–LeVerrier on Ã = (τ/2) A_0: B_0 = I, c_k = −tr(Ã B_{k−1})/k, B_k = Ã B_{k−1} + c_k I.
+        let s = self.scale;
+        self.at.resize(d * d, 0.0);
+        for (x, &a) in self.at.iter_mut().zip(dde.a0().as_slice()) {
+            *x = s * a;
+        }
+        for v in [&mut self.b, &mut self.b_abs, &mut self.ab, &mut self.ab_abs] {
+            v.resize(d * d, 0.0);
+        }
+        self.adj_rows.resize(d * d, 0.0);
+        self.adj_rows_abs.resize(d * d, 0.0);
+        self.ptil.resize(d + 1, 0.0);
+        self.ptil_abs.resize(d + 1, 0.0);
+        self.b.fill(0.0);
+        self.b_abs.fill(0.0);
+        for i in 0..d {
+            self.b[i * d + i] = 1.0;
+            self.b_abs[i * d + i] = 1.0;
+        }
+        self.ptil[0] = 1.0;
+        self.ptil_abs[0] = 1.0;
+        for k in 1..=d {
+            // row j of B_{k−1} (adj(wI − Ã) = Σ_{i<d} B_i w^{d−1−i})
+            let r = (k - 1) * d;
+            self.adj_rows[r..r + d].copy_from_slice(&self.b[j * d..j * d + d]);
+            self.adj_rows_abs[r..r + d].copy_from_slice(&self.b_abs[j * d..j * d + d]);
+            for i in 0..d {
+                for l in 0..d {
+                    let (mut v, mut va) = (0.0, 0.0);
+                    for m in 0..d {
+                        v += self.at[i * d + m] * self.b[m * d + l];
+                        va += self.at[i * d + m].abs() * self.b_abs[m * d + l];
+                    }
+                    self.ab[i * d + l] = v;
+                    self.ab_abs[i * d + l] = va;
+                }
+            }
+            let (mut tr, mut tra) = (0.0, 0.0);
+            for i in 0..d {
+                tr += self.ab[i * d + i];
+                tra += self.ab_abs[i * d + i];
+            }
+            let c = -tr / k as f64;
+            let ca = tra / k as f64;
+            self.ptil[k] = c;
+            self.ptil_abs[k] = ca;
+            if k < d {
+                for i in 0..d * d {
+                    self.b[i] = self.ab[i];
+                    self.b_abs[i] = self.ab_abs[i];
+                }
+                for i in 0..d {
+                    self.b[i * d + i] += c;
+                    self.b_abs[i * d + i] += ca;
+                }
+            }
+        }
+        let deg = d + n;
+        self.coef.clear();
+        self.coef.resize(deg + 1, 0.0);
+        self.bound.clear();
+        self.bound.resize(deg + 1, 0.0);
+        // p̃ δ
+        for (a, (&p, &pa)) in self.ptil.iter().zip(&self.ptil_abs).enumerate() {
+            for (b, (&q, &qa)) in self.delta.iter().zip(&self.delta_abs).enumerate() {
+                self.coef[a + b] += p * q;
+                self.bound[a + b] += pa * qa;
+            }
+        }
+        // − Σ_k ũ_k n_k, ũ_k highest first of degree d − 1: ũ_k[i] = (B_i ã_k)_j
+        self.u.resize(d, 0.0);
+        self.u_abs.resize(d, 0.0);
+        let nodes = &self.nodes;
+        for term in dde.terms() {
+            for i in 0..d {
+                let (mut v, mut va) = (0.0, 0.0);
+                for m in 0..d {
+                    let a = s * term.a.get(m, j);
+                    v += self.adj_rows[i * d + m] * a;
+                    va += self.adj_rows_abs[i * d + m] * a.abs();
+                }
+                self.u[i] = v;
+                self.u_abs[i] = va;
+            }
+            let (nk, nk_abs): (&[f64], &[f64]) = if term.tau == tau {
+                (&self.end, &self.end_abs)
+            } else {
+                let x = 1.0 - 2.0 * term.tau / tau;
+                taylor_into(n, |i| x - nodes[i], &mut self.nk, &mut self.nk_abs);
+                (&self.nk, &self.nk_abs)
+            };
+            for (a, (&p, &pa)) in self.u.iter().zip(&self.u_abs).enumerate() {
+                for (b, (&q, &qa)) in nk.iter().zip(nk_abs).enumerate() {
+                    self.coef[1 + a + b] -= p * q;
+                    self.bound[1 + a + b] += pa * qa;
+                }
+            }
+        }
+        // depth: Faddeev–LeVerrier (d steps of a d-term dot product, a trace, a division),
+        // the Taylor products (N + 1), the products and sums of the convolutions
+        self.depth = d * (2 * d + 3) + (n + 2) + 2 * (d + n + 2) + 2 * dde.terms().len() + 8;
+    }
+
+    /// Degree of the last built polynomial.
+    pub(crate) fn degree(&self) -> usize {
+        self.coef.len() - 1
+    }
+
+    /// `P_N(w)`, `P_N'(w)`, `P_N''(w)` by Horner.
+    pub(crate) fn eval2(&self, w: Complex64) -> (Complex64, Complex64, Complex64) {
+        let zero = Complex64::new(0.0, 0.0);
+        let (mut p, mut dp, mut ddp) = (Complex64::new(self.coef[0], 0.0), zero, zero);
+        for &c in &self.coef[1..] {
+            ddp = ddp * w + dp;
+            dp = dp * w + p;
+            p = p * w + c;
+        }
+        (p, dp, 2.0 * ddp)
+    }
+
+    /// The number of zeros of `P_N` with `Re w > sigma`, or `None` if rounding errors could
+    /// change it (a zero too close to the line, or the Routh array lost too much accuracy).
+    pub(crate) fn count_right(&mut self, sigma: f64) -> Option<usize> {
+        let n = self.degree();
+        if n == 0 {
+            return Some(0);
+        }
+        // Taylor shift q(v) = P(v + σ) and the same on |P|, |σ|
+        self.shifted.clear();
+        self.shifted.extend_from_slice(&self.coef);
+        self.shifted_abs.clear();
+        self.shifted_abs.extend_from_slice(&self.bound);
+        let sa = sigma.abs();
+        for i in 0..n {
+            for k in 1..=n - i {
+                self.shifted[k] += sigma * self.shifted[k - 1];
+                self.shifted_abs[k] += sa * self.shifted_abs[k - 1];
+            }
+        }
+        let g = gamma(self.depth + 2 * n + 2);
+        // Routh array, rows r_0 = (q_0, q_2, …), r_1 = (q_1, q_3, …), with error bounds
+        const SAFETY: f64 = 100.0;
+        let len0 = n / 2 + 1;
+        let len1 = n.div_ceil(2);
+        let [r0, r1, r2] = &mut self.rows;
+        let [e0, e1, e2] = &mut self.errs;
+        r0.clear();
+        e0.clear();
+        r1.clear();
+        e1.clear();
+        for k in 0..len0 {
+            r0.push(self.shifted[2 * k]);
+            e0.push(g * self.shifted_abs[2 * k]);
+        }
+        for k in 0..len1 {
+            r1.push(self.shifted[2 * k + 1]);
+            e1.push(g * self.shifted_abs[2 * k + 1]);
+        }
+        let certain = |v: f64, e: f64| v.is_finite() && v.abs() > SAFETY * e;
+        if !certain(r0[0], e0[0]) || !certain(r1[0], e1[0]) {
+            return None;
+        }
+        let mut changes = usize::from((r0[0] > 0.0) != (r1[0] > 0.0));
+        for _ in 0..n - 1 {
+            let q = r0[0] / r1[0];
+            let dq = q.abs() * (e0[0] / r0[0].abs() + e1[0] / r1[0].abs() + U);
+            r2.clear();
+            e2.clear();
+            for k in 0..r0.len() - 1 {
+                let x = r0[k + 1];
+                let (y, ey) = if k + 1 < r1.len() {
+                    (r1[k + 1], e1[k + 1])
+                } else {
+                    (0.0, 0.0)
+                };
+                let qy = q * y;
+                r2.push(x - qy);
+                e2.push(e0[k + 1] + q.abs() * ey + y.abs() * dq + 2.0 * U * (x.abs() + qy.abs()));
+            }
+            if r2.is_empty() || !certain(r2[0], e2[0]) {
+                return None;
+            }
+            changes += usize::from((r1[0] > 0.0) != (r2[0] > 0.0));
+            std::mem::swap(r0, r1);
+            std::mem::swap(r1, r2);
+            std::mem::swap(e0, e1);
+            std::mem::swap(e1, e2);
+        }
+        Some(changes)
+    }
+
+    /// A zero of `P_N(w) / Π_{z ∈ known} (w − z)` by Laguerre's method from `w0`
+    /// (implicit deflation: the iteration runs on `P_N` itself, so no accuracy is lost to
+    /// deflated coefficients). `known` lists zeros with multiplicity, conjugates included.
+    pub(crate) fn laguerre(
+        &self,
+        known: &[Complex64],
+        w0: Complex64,
+        max_iter: usize,
+    ) -> Option<Complex64> {
+        let deg = self.degree();
+        if known.len() >= deg {
+            return None;
+        }
+        let m = (deg - known.len()) as f64;
+        let mut w = w0;
+        let mut last = f64::INFINITY;
+        for it in 0..max_iter {
+            let (p, dp, ddp) = self.eval2(w);
+            if p == Complex64::new(0.0, 0.0) {
+                return Some(w);
+            }
+            let mut g = dp / p;
+            let mut h = g * g - ddp / p;
+            for &z in known {
+                let inv = (w - z).inv();
+                g -= inv;
+                h -= inv * inv;
+            }
+            let sq = ((m - 1.0) * (m * h - g * g)).sqrt();
+            let (d1, d2) = (g + sq, g - sq);
+            let den = if d1.norm_sqr() >= d2.norm_sqr() {
+                d1
+            } else {
+                d2
+            };
+            let step = if den.norm_sqr() > 0.0 {
+                m / den
+            } else {
+                Complex64::from_polar(1.0 + w.norm(), it as f64)
+            };
+            // break rare limit cycles with a fractional step
+            let step = if it > 0 && it % 10 == 0 {
+                step * 0.5
+            } else {
+                step
+            };
+            let size = step.norm();
+            w -= step;
+            if !(w.re.is_finite() && w.im.is_finite()) {
+                return None;
+            }
+            let scale = w.norm().max(1e-300);
+            if size <= 4.0 * f64::EPSILON * scale || (size <= 1e-9 * scale && size >= last) {
+                return Some(w);
+            }
+            last = size;
+        }
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn taylor_coefficients_are_derivatives_of_omega() {
+        // ω(x) = (x − 0.5)(x + 0.25)(x − 1): ω(0.3) and its derivatives by hand
+        let roots = [0.0, 0.5, -0.25, 1.0];
+        let (mut h, mut ha) = (vec![0.0; 4], vec![0.0; 4]);
+        let x = 0.3;
+        taylor_into(3, |i| x - roots[i], &mut h, &mut ha);
+        let w = |x: f64| (x - 0.5) * (x + 0.25) * (x - 1.0);
+        let dw = |x: f64| 3.0 * x * x - 2.5 * x + 0.125;
+        let ddw = |x: f64| 6.0 * x - 2.5;
+        for (got, want) in h.iter().zip([w(x), dw(x), ddw(x), 6.0]) {
+            assert!(
+                (got - want).abs() <= 1e-15 * (1.0 + want.abs()),
+                "{got} vs {want}"
+            );
+        }
+        for (a, v) in ha.iter().zip(&h) {
+            assert!(*a >= v.abs());
+        }
+    }
+
+    /// (w − 1)(w + 2)(w² + 2w + 5) = w⁴ + 3w³ + 5w² + w − 10: zeros 1, −2, −1 ± 2i
+    fn quartic() -> CharPoly {
+        CharPoly {
+            coef: vec![1.0, 3.0, 5.0, 1.0, -10.0],
+            bound: vec![1.0, 3.0, 5.0, 1.0, 10.0],
+            depth: 1,
+            ..CharPoly::default()
+        }
+    }
+
+    #[test]
+    fn routh_counts_a_known_quartic() {
+        let mut p = quartic();
+        for (sigma, want) in [(2.0, 0), (0.5, 1), (-0.7, 1), (-1.5, 3), (-3.0, 4)] {
+            assert_eq!(p.count_right(sigma), Some(want), "sigma {sigma}");
+        }
+        // σ = −0.5: zeros 1 and −2 lie symmetric about the line, a zero appears in the first
+        // column of the Routh array (its singular case): unknown
+        assert_eq!(p.count_right(-0.5), None);
+        // on the line through −1 ± 2i: rounding decides, so unknown or right, never wrong
+        assert!(matches!(p.count_right(-1.0), None | Some(1) | Some(3)));
+    }
+
+    #[test]
+    fn laguerre_finds_every_zero_with_deflation() {
+        let p = quartic();
+        let mut known = Vec::new();
+        while known.len() < 4 {
+            let z = p.laguerre(&known, Complex64::new(0.0, 0.0), 80).unwrap();
+            known.push(z);
+        }
+        for want in [
+            Complex64::new(1.0, 0.0),
+            Complex64::new(-2.0, 0.0),
+            Complex64::new(-1.0, 2.0),
+            Complex64::new(-1.0, -2.0),
+        ] {
+            assert!(
+                known.iter().any(|z| (z - want).norm() < 1e-12),
+                "{want} not in {known:?}"
+            );
+        }
+    }
+}
