@@ -134,9 +134,62 @@ pub(crate) struct CharPoly {
     /// `τ/2`: `w = scale · s`.
     pub(crate) scale: f64,
     shifted: Vec<f64>,
+    sharp: SharpScratch,
     shifted_abs: Vec<f64>,
     rows: [Vec<f64>; 3],
     errs: [Vec<f64>; 3],
+}
+
+/// A double-double number `hi + lo` (Dekker 1971; Hida–Li–Bailey's QD algorithms).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Dd(f64, f64);
+
+impl Dd {
+    fn two_sum(a: f64, b: f64) -> Dd {
+        let s = a + b;
+        let bb = s - a;
+        Dd(s, (a - (s - bb)) + (b - bb))
+    }
+    fn quick(a: f64, b: f64) -> Dd {
+        let s = a + b;
+        Dd(s, b - (s - a))
+    }
+    fn add(self, o: Dd) -> Dd {
+        let Dd(s, e) = Dd::two_sum(self.0, o.0);
+        Dd::quick(s, e + self.1 + o.1)
+    }
+    fn sub(self, o: Dd) -> Dd {
+        self.add(Dd(-o.0, -o.1))
+    }
+    fn mul(self, o: Dd) -> Dd {
+        let p = self.0 * o.0;
+        let e = self.0.mul_add(o.0, -p);
+        Dd::quick(p, e + self.0 * o.1 + self.1 * o.0)
+    }
+    fn mul_f(self, b: f64) -> Dd {
+        let p = self.0 * b;
+        let e = self.0.mul_add(b, -p);
+        Dd::quick(p, e + self.1 * b)
+    }
+    fn div(self, o: Dd) -> Dd {
+        let q1 = self.0 / o.0;
+        let r = self.sub(o.mul_f(q1));
+        let q2 = r.0 / o.0;
+        let r = r.sub(o.mul_f(q2));
+        let q3 = r.0 / o.0;
+        Dd::quick(q1, q2).add(Dd(q3, 0.0))
+    }
+}
+
+/// Scratch of [`CharPoly::count_right_sharp`].
+#[derive(Clone, Debug, Default)]
+struct SharpScratch {
+    a: Vec<Dd>,
+    ea: Vec<f64>,
+    e_in: Vec<f64>,
+    v: [Vec<Dd>; 3],
+    o: [Vec<f64>; 3],
+    g: [Vec<f64>; 3],
 }
 
 /// The single delayed component of `dde`, if exactly one is delayed.
@@ -369,6 +422,125 @@ impl CharPoly {
             std::mem::swap(r1, r2);
             std::mem::swap(e0, e1);
             std::mem::swap(e1, e2);
+        }
+        Some(changes)
+    }
+
+    /// As [`CharPoly::count_right`], with a sharper guard, about ten times the cost: the
+    /// shift and the Routh array in double-double arithmetic (their own rounding, bounded by
+    /// the running analysis with `u² `, is then negligible), and the effect of the coefficient
+    /// errors bounded through the exact first-order sensitivities of each first-column entry
+    /// (forward-mode derivatives with respect to the shifted coefficients) instead of the
+    /// compounding running bound, which overestimates the actual error by many orders of
+    /// magnitude at degree ≳ 12.
+    pub(crate) fn count_right_sharp(&mut self, sigma: f64) -> Option<usize> {
+        let n = self.degree();
+        if n == 0 {
+            return Some(0);
+        }
+        let sc = &mut self.sharp;
+        let m = n + 1;
+        // shift in double-double; the input error bound shifted on absolute values
+        sc.a.clear();
+        sc.a.extend(self.coef.iter().map(|&c| Dd(c, 0.0)));
+        sc.ea.clear();
+        sc.ea.extend_from_slice(&self.bound);
+        let sa = sigma.abs();
+        for i in 0..n {
+            for k in 1..=n - i {
+                sc.a[k] = sc.a[k].add(sc.a[k - 1].mul_f(sigma));
+                sc.ea[k] += sa * sc.ea[k - 1];
+            }
+        }
+        // own rounding of the shift: γ_{2n} in u² on the absolute values (≤ ea / γ_depth)
+        let g_in = gamma(self.depth + 2 * n + 2);
+        let g_own = 8.0 * (2 * n + 4) as f64 * U * U;
+        const SAFETY: f64 = 100.0;
+        // rows: values (dd), own-rounding bounds, gradients (m per entry)
+        let len0 = n / 2 + 1;
+        let len1 = n.div_ceil(2);
+        let [v0, v1, v2] = &mut sc.v;
+        let [o0, o1, o2] = &mut sc.o;
+        let [g0, g1, g2] = &mut sc.g;
+        v0.clear();
+        o0.clear();
+        g0.clear();
+        v1.clear();
+        o1.clear();
+        g1.clear();
+        for (k, (&a, &e)) in sc.a.iter().zip(&sc.ea).enumerate() {
+            let (v, o, g) = if k % 2 == 0 {
+                (&mut *v0, &mut *o0, &mut *g0)
+            } else {
+                (&mut *v1, &mut *o1, &mut *g1)
+            };
+            v.push(a);
+            o.push(g_own * e / g_in.max(f64::MIN_POSITIVE));
+            let base = g.len();
+            g.resize(base + m, 0.0);
+            g[base + k] = 1.0;
+        }
+        debug_assert!(v0.len() == len0 && v1.len() == len1);
+        // input error of the shifted coefficients
+        sc.e_in.clear();
+        sc.e_in.extend(sc.ea.iter().map(|&e| g_in * e));
+        let e_in = &sc.e_in;
+        let bound = |g: &[f64], own: f64| -> f64 {
+            g.iter().zip(e_in).map(|(d, e)| d.abs() * e).sum::<f64>() + own
+        };
+        let certain = |v: Dd, e: f64| v.0.is_finite() && v.0.abs() > SAFETY * e;
+        if !certain(v0[0], bound(&g0[..m], o0[0])) || !certain(v1[0], bound(&g1[..m], o1[0])) {
+            return None;
+        }
+        let mut changes = usize::from((v0[0].0 > 0.0) != (v1[0].0 > 0.0));
+        for _ in 0..n - 1 {
+            let q = v0[0].div(v1[0]);
+            let qh = q.0;
+            let inv1 = 1.0 / v1[0].0;
+            let dq_own =
+                qh.abs() * (o0[0] / v0[0].0.abs() + o1[0] / v1[0].0.abs()) + 4.0 * U * U * qh.abs();
+            v2.clear();
+            o2.clear();
+            g2.clear();
+            for k in 0..v0.len() - 1 {
+                let x = v0[k + 1];
+                let (y, oy) = if k + 1 < v1.len() {
+                    (v1[k + 1], o1[k + 1])
+                } else {
+                    (Dd(0.0, 0.0), 0.0)
+                };
+                let qy = q.mul(y);
+                v2.push(x.sub(qy));
+                o2.push(
+                    o0[k + 1]
+                        + qh.abs() * oy
+                        + y.0.abs() * dq_own
+                        + 8.0 * U * U * (x.0.abs() + qy.0.abs()),
+                );
+                // d(x − q y) = dx − q dy − y dq,  dq = (d r0 − q d r1) / r1
+                let base = g2.len();
+                g2.resize(base + m, 0.0);
+                let yh = y.0;
+                for i in 0..m {
+                    let dq = (g0[i] - qh * g1[i]) * inv1;
+                    let dy = if k + 1 < v1.len() {
+                        g1[(k + 1) * m + i]
+                    } else {
+                        0.0
+                    };
+                    g2[base + i] = g0[(k + 1) * m + i] - qh * dy - yh * dq;
+                }
+            }
+            if v2.is_empty() || !certain(v2[0], bound(&g2[..m], o2[0])) {
+                return None;
+            }
+            changes += usize::from((v1[0].0 > 0.0) != (v2[0].0 > 0.0));
+            std::mem::swap(v0, v1);
+            std::mem::swap(v1, v2);
+            std::mem::swap(o0, o1);
+            std::mem::swap(o1, o2);
+            std::mem::swap(g0, g1);
+            std::mem::swap(g1, g2);
         }
         Some(changes)
     }

@@ -602,17 +602,23 @@ impl Workspace {
         });
         self.zeros = cand;
         self.memo = memo;
-        // the dense route stops at the first candidate with Re < min(0, leftmost kept) once
-        // `roots` roots are kept: every eigenvalue right of that threshold must be known
-        let threshold = match stop.at {
-            Some(i) => self.zeros[i].re,
-            None if out.roots.len() >= opts.roots => stop.leftmost.min(0.0),
-            None => return Certificate::Incomplete,
+        // The dense route refines candidates in order of real part until `roots` roots are
+        // kept (at candidate `q`), then stops at the first one with
+        // `Re < min(0, leftmost kept)`. With every eigenvalue of real part
+        // `≥ T = min(0, leftmost kept, Re c_q)` among the zeros found, it refines exactly
+        // the candidates refined here: an unknown one (`Re < T`) would come after `c_q` and
+        // stop it.
+        let Some(filled) = stop.filled else {
+            return Certificate::Incomplete;
         };
-        let t = threshold * self.poly.scale;
-        for rel in [1e-3, 3e-2] {
-            let sigma = t - rel * t.abs().max(1.0);
-            let Some(count) = self.poly.count_right(sigma) else {
+        let t = stop.leftmost.min(0.0).min(filled) * self.poly.scale;
+        for width in [0.03, 0.1] {
+            let sigma = gap_midpoint(&self.known, t, width * t.abs().max(1.0));
+            let count = self
+                .poly
+                .count_right(sigma)
+                .or_else(|| self.poly.count_right_sharp(sigma));
+            let Some(count) = count else {
                 continue;
             };
             let have = self.known.iter().filter(|z| z.re > sigma).count();
@@ -623,6 +629,31 @@ impl Workspace {
             };
         }
         Certificate::Failed
+    }
+}
+
+/// A line `Re w = σ` in `[hi − width, hi)` as far as possible from the known zeros (the
+/// midpoint of the widest gap between their real parts), so that the count is well
+/// conditioned.
+fn gap_midpoint(known: &[Complex64], hi: f64, width: f64) -> f64 {
+    let lo = hi - width;
+    let (mut best, mut best_gap) = (hi - 0.5 * width, -1.0);
+    // the gaps are between consecutive points of {lo, hi} ∪ {Re z ∈ (lo, hi)}
+    let mut upper = hi;
+    loop {
+        let next = known
+            .iter()
+            .map(|z| z.re)
+            .filter(|&r| r > lo && r < upper)
+            .fold(lo, f64::max);
+        if upper - next > best_gap {
+            best_gap = upper - next;
+            best = 0.5 * (upper + next);
+        }
+        if next <= lo {
+            return best;
+        }
+        upper = next;
     }
 }
 
@@ -642,10 +673,10 @@ const FAST_MAX_NODES: usize = 20;
 
 /// Where [`refine_core`] stopped.
 struct Stop {
-    /// Index of the candidate at which refinement stopped (`None`: all were refined).
-    at: Option<usize>,
     /// Smallest real part of the kept roots (`+∞` if none).
     leftmost: f64,
+    /// Real part of the candidate whose root was the `roots`-th kept (`None`: fewer kept).
+    filled: Option<f64>,
 }
 
 /// Refine candidates (`Im ≥ 0`, real part descending) in order into `out.roots` (unsorted,
@@ -662,11 +693,12 @@ fn refine_core(
     out.roots.clear();
     out.spurious = 0;
     let mut leftmost_kept = f64::INFINITY;
+    let mut filled = None;
     for (k, c) in cand.iter().enumerate() {
         if out.roots.len() >= opts.roots && c.re < 0.0 && c.re < leftmost_kept {
             return Stop {
-                at: Some(k),
                 leftmost: leftmost_kept,
+                filled,
             };
         }
         let root = root_of(k).filter(|r| r.residual <= opts.residual_tol);
@@ -685,10 +717,13 @@ fn refine_core(
         }
         leftmost_kept = leftmost_kept.min(root.value.re);
         out.roots.push(root);
+        if out.roots.len() == opts.roots {
+            filled = Some(c.re);
+        }
     }
     Stop {
-        at: None,
         leftmost: leftmost_kept,
+        filled,
     }
 }
 
