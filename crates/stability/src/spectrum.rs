@@ -516,11 +516,13 @@ impl Workspace {
         Ok(())
     }
 
-    /// The fast route at one level: find zeros of the characteristic polynomial `P_N` of the
-    /// reduced generator (Laguerre, from the guesses, the previous level's zeros, then 0) until
-    /// a Routh count certifies that they include every eigenvalue the dense route's refinement
-    /// would look at; refine them exactly as the dense route does (`refine_core`). `false`:
-    /// not certified (`out` is then overwritten by the dense route).
+    /// The fast route at one level. Zeros of the characteristic polynomial `P_N` of the
+    /// reduced generator are found by Laguerre's method (from the guesses, the previous
+    /// level's zeros, then 0) and certified complete right of a line `Re w = σ` by a Routh
+    /// count; the refinement (`refine_core`, exactly as the dense route) runs on the
+    /// certified prefix only and is extended line by line until it covers every candidate the
+    /// dense route would refine. `false`: not certified (`out` is then overwritten by the
+    /// dense route).
     fn fast_level(
         &mut self,
         dde: &LinearDde,
@@ -535,29 +537,105 @@ impl Workspace {
         self.zeros.clear();
         self.memo.clear();
         self.known.clear();
-        let n_guess = opts.guesses.len();
-        let n_prev = self.prev_zeros.len();
-        let mut next_start = 0;
-        let mut found_new = true;
+        let mut starts = Starts::default();
+        // every zero with Re w > `certified` is known
+        let mut certified = f64::INFINITY;
         loop {
-            if found_new {
-                match self.certify(dde, opts, out) {
-                    Certificate::Complete => return true,
-                    Certificate::Incomplete => {}
-                    Certificate::Failed => return false,
+            let k = self.zeros.partition_point(|z| z.re * scale > certified);
+            let stop = self.refine_prefix(dde, k, opts, out);
+            // The dense route refines candidates in order of real part until `roots` roots
+            // are kept (at candidate `q`), then stops at the first one with
+            // `Re < min(0, leftmost kept)`. If every eigenvalue with real part
+            // `≥ T = min(0, leftmost kept, Re c_q)` is known, it refines exactly the
+            // candidates refined here: an unknown one (`Re < T`) would come after `c_q`
+            // and stop it.
+            let need = stop.filled.map(|f| stop.leftmost.min(0.0).min(f) * scale);
+            if let Some(t) = need
+                && t > certified
+            {
+                return true;
+            }
+            // the next line to certify: below T, or below the next known zero
+            let hi = match need {
+                Some(t) => t,
+                None if k < self.zeros.len() => self.zeros[k].re * scale,
+                None => {
+                    // nothing known beyond the certified region: find a zero
+                    if !self.find_zero(opts, &mut starts, deg, scale) {
+                        return false;
+                    }
+                    continue;
+                }
+            };
+            let mut verdict = None;
+            for width in [0.03, 0.1] {
+                let sigma = gap_midpoint(&self.known, hi, width * hi.abs().max(1.0));
+                let count = self
+                    .poly
+                    .count_right(sigma)
+                    .or_else(|| self.poly.count_right_sharp(sigma));
+                if let Some(c) = count {
+                    verdict = Some((sigma, c));
+                    break;
                 }
             }
+            let Some((sigma, count)) = verdict else {
+                return false;
+            };
+            let mut have = self.known.iter().filter(|z| z.re > sigma).count();
+            if count < have {
+                return false;
+            }
+            // find the missing zeros right of the line
+            while have < count {
+                if !self.find_zero(opts, &mut starts, deg, scale) {
+                    return false;
+                }
+                have = self.known.iter().filter(|z| z.re > sigma).count();
+            }
+            if have > count {
+                return false;
+            }
+            certified = certified.min(sigma);
+        }
+    }
+
+    /// `refine_core` on the first `k` zeros found, with memoised Newton.
+    fn refine_prefix(
+        &mut self,
+        dde: &LinearDde,
+        k: usize,
+        opts: &Options,
+        out: &mut Spectrum,
+    ) -> Stop {
+        let cand = std::mem::take(&mut self.zeros);
+        let mut memo = std::mem::take(&mut self.memo);
+        let stop = refine_core(&cand[..k], opts, out, &mut |i| {
+            *memo[i].get_or_insert_with(|| self.newton(dde, cand[i], opts.tol, opts.max_newton))
+        });
+        self.zeros = cand;
+        self.memo = memo;
+        stop
+    }
+
+    /// One more zero of `P_N` (Laguerre with implicit deflation from the next start), added
+    /// to `known` (with its conjugate) and, as `s = w/scale` with `Im ≥ 0`, to the sorted
+    /// `zeros`. `false` if none could be found.
+    fn find_zero(&mut self, opts: &Options, starts: &mut Starts, deg: usize, scale: f64) -> bool {
+        loop {
             if self.known.len() >= deg {
                 return false;
             }
-            let (w0, last_resort) = if next_start < n_guess {
-                (opts.guesses[next_start] * scale, false)
-            } else if next_start < n_guess + n_prev {
-                (self.prev_zeros[next_start - n_guess] * scale, false)
+            let (n_guess, n_prev) = (opts.guesses.len(), self.prev_zeros.len());
+            let i = starts.next;
+            starts.next += 1;
+            let (w0, last_resort) = if i < n_guess {
+                (opts.guesses[i] * scale, false)
+            } else if i < n_guess + n_prev {
+                (self.prev_zeros[i - n_guess] * scale, false)
             } else {
                 (Complex64::new(0.0, 0.0), true)
             };
-            next_start += 1;
             // a start on a known zero would sit on a pole of the deflated function
             let w0 = if self
                 .known
@@ -572,10 +650,8 @@ impl Workspace {
                 if last_resort {
                     return false;
                 }
-                found_new = false;
                 continue;
             };
-            found_new = true;
             let z = if z.im.abs() <= 1e-9 * z.norm() {
                 Complex64::new(z.re, 0.0)
             } else {
@@ -589,47 +665,15 @@ impl Workspace {
             let pos = self.zeros.partition_point(|c| c.re >= s.re);
             self.zeros.insert(pos, s);
             self.memo.insert(pos, None);
+            return true;
         }
     }
+}
 
-    /// Refine the zeros found so far (memoised Newton) and check with a half-plane count
-    /// that no eigenvalue the dense route would have refined is missing.
-    fn certify(&mut self, dde: &LinearDde, opts: &Options, out: &mut Spectrum) -> Certificate {
-        let cand = std::mem::take(&mut self.zeros);
-        let mut memo = std::mem::take(&mut self.memo);
-        let stop = refine_core(&cand, opts, out, &mut |k| {
-            *memo[k].get_or_insert_with(|| self.newton(dde, cand[k], opts.tol, opts.max_newton))
-        });
-        self.zeros = cand;
-        self.memo = memo;
-        // The dense route refines candidates in order of real part until `roots` roots are
-        // kept (at candidate `q`), then stops at the first one with
-        // `Re < min(0, leftmost kept)`. With every eigenvalue of real part
-        // `≥ T = min(0, leftmost kept, Re c_q)` among the zeros found, it refines exactly
-        // the candidates refined here: an unknown one (`Re < T`) would come after `c_q` and
-        // stop it.
-        let Some(filled) = stop.filled else {
-            return Certificate::Incomplete;
-        };
-        let t = stop.leftmost.min(0.0).min(filled) * self.poly.scale;
-        for width in [0.03, 0.1] {
-            let sigma = gap_midpoint(&self.known, t, width * t.abs().max(1.0));
-            let count = self
-                .poly
-                .count_right(sigma)
-                .or_else(|| self.poly.count_right_sharp(sigma));
-            let Some(count) = count else {
-                continue;
-            };
-            let have = self.known.iter().filter(|z| z.re > sigma).count();
-            return match count.cmp(&have) {
-                std::cmp::Ordering::Equal => Certificate::Complete,
-                std::cmp::Ordering::Greater => Certificate::Incomplete,
-                std::cmp::Ordering::Less => Certificate::Failed,
-            };
-        }
-        Certificate::Failed
-    }
+/// Position in the list of Laguerre starts (guesses, previous level's zeros, then 0).
+#[derive(Default)]
+struct Starts {
+    next: usize,
 }
 
 /// A line `Re w = σ` in `[hi − width, hi)` as far as possible from the known zeros (the
@@ -655,16 +699,6 @@ fn gap_midpoint(known: &[Complex64], hi: f64, width: f64) -> f64 {
         }
         upper = next;
     }
-}
-
-/// Outcome of [`Workspace::certify`].
-enum Certificate {
-    /// Every eigenvalue the refinement looks at is known.
-    Complete,
-    /// Some are missing: find more zeros.
-    Incomplete,
-    /// The count is unknown or contradicts the zeros found: use the dense route.
-    Failed,
 }
 
 /// Largest `N` for which the fast route is tried (the Routh array loses accuracy as the
