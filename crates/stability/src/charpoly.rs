@@ -674,4 +674,134 @@ mod tests {
             );
         }
     }
+
+    use crate::generator::{Discretisation, generator_matrix};
+    use crate::spectrum::{Eigensolver, dense_eigenvalues};
+    use dde::{Matrix, complex_det};
+    use proptest::prelude::*;
+
+    /// A random DDE of dimension `d` with only component `j` delayed, one or two delays.
+    fn one_delayed(d: usize, j: usize, a: &[f64], taus: &[f64]) -> LinearDde {
+        let a0 = Matrix::from_row_major(d, &a[..d * d]).unwrap();
+        let terms = taus
+            .iter()
+            .enumerate()
+            .map(|(k, &tau)| {
+                let mut ak = Matrix::zeros(d);
+                for i in 0..d {
+                    ak.set(i, j, a[d * d + k * d + i]);
+                }
+                (tau, ak)
+            })
+            .collect();
+        LinearDde::new(a0, terms).unwrap()
+    }
+
+    /// `Σ bound_k |w|^{n−k}`: the size of the terms of `P_N(w)`.
+    fn term_scale(p: &CharPoly, w: Complex64) -> f64 {
+        p.bound.iter().fold(0.0, |acc, &b| acc * w.norm() + b)
+    }
+
+    proptest! {
+        /// `P_N(w) = ω(1) det(wI − (τ/2) X)`, `X` the reduced generator, at random `w`:
+        /// the zeros of `P_N` are the generator's eigenvalues in `w = sτ/2`.
+        #[test]
+        fn polynomial_is_the_generators_characteristic_polynomial(
+            d in 1usize..=4, j in 0usize..4, two in proptest::bool::ANY,
+            a in proptest::collection::vec(-3.0..3.0f64, 24),
+            tau in 0.1..5.0f64, frac in 0.05..0.95f64, n in 1usize..=16,
+            wre in -4.0..4.0f64, wim in -4.0..4.0f64,
+        ) {
+            let j = j % d;
+            prop_assume!((0..d).any(|i| a[d * d + i] != 0.0));
+            let taus = if two { vec![tau, frac * tau] } else { vec![tau] };
+            let dde = one_delayed(d, j, &a, &taus);
+            let mut p = CharPoly::default();
+            p.build(&dde, n, j);
+            prop_assert_eq!(p.degree(), d + n);
+            let x = generator_matrix(&dde, n, Discretisation::Reduced);
+            let dim = x.nrows();
+            prop_assert_eq!(dim, d + n);
+            let w = Complex64::new(wre, wim);
+            let mut m: Vec<Complex64> = (0..dim * dim)
+                .map(|k| {
+                    let (r, c) = (k / dim, k % dim);
+                    let v = Complex64::new(-0.5 * tau * x[(r, c)], 0.0);
+                    if r == c { v + w } else { v }
+                })
+                .collect();
+            let det = complex_det(dim, &mut m) * p.coef[0];
+            let (pw, _, _) = p.eval2(w);
+            // both sides carry rounding errors of a few ε times the size of their terms
+            // (the LU one amplified by the conditioning of wI − τX/2, moderate at random w)
+            let tol = 1e-10 * term_scale(&p, w);
+            prop_assert!((pw - det).norm() <= tol, "P(w) = {pw}, ω(1) det = {det}, tol {tol:e}");
+        }
+
+        /// The guarded counts are right or unknown, never wrong: against the dense
+        /// eigenvalues of the generator, at random lines and at lines through (or next to)
+        /// the real part of an eigenvalue.
+        #[test]
+        fn counts_are_right_or_unknown(
+            d in 1usize..=4, j in 0usize..4, two in proptest::bool::ANY,
+            a in proptest::collection::vec(-3.0..3.0f64, 24),
+            tau in 0.1..5.0f64, frac in 0.05..0.95f64, n in 1usize..=20,
+            pick in 0usize..24, offset in prop_oneof![Just(0.0), -1e-6..1e-6f64, -1.0..1.0f64],
+        ) {
+            let j = j % d;
+            prop_assume!((0..d).any(|i| a[d * d + i] != 0.0));
+            let taus = if two { vec![tau, frac * tau] } else { vec![tau] };
+            let dde = one_delayed(d, j, &a, &taus);
+            let mut p = CharPoly::default();
+            p.build(&dde, n, j);
+            let x = generator_matrix(&dde, n, Discretisation::Reduced);
+            let ev = dense_eigenvalues(x.as_ref(), Eigensolver::Faer).unwrap();
+            let ws: Vec<Complex64> = ev.iter().map(|&s| s * p.scale).collect();
+            let sigma = ws[pick % ws.len()].re + offset * ws[pick % ws.len()].norm().max(1.0);
+            // eigenvalues within their own rounding error of the line may fall either side
+            let fuzz = |z: &Complex64| 1e-7 * z.norm().max(1.0) * (n * n) as f64;
+            let lo = ws.iter().filter(|z| z.re > sigma + fuzz(z)).count();
+            let hi = ws.iter().filter(|z| z.re > sigma - fuzz(z)).count();
+            for (name, c) in [("cheap", p.count_right(sigma)), ("sharp", p.count_right_sharp(sigma))] {
+                if let Some(c) = c {
+                    prop_assert!(lo <= c && c <= hi, "{name} count {c} at {sigma}, eigenvalues say {lo}..={hi}: {ws:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn counts_are_known_at_well_separated_lines_of_a_lugre_like_point() {
+        // the paper's point at kc1 = 2, t1 = 0.75 (as in the bench), N = 8 and 12
+        let (e, kc1) = ((-3.24f64).exp(), 2.0);
+        let g = 0.1 + 0.2 * e;
+        let dg = -36.0 * 0.2 * e;
+        let (a0, c) = (18.0 / g, 0.18 * dg / g);
+        let l = Matrix::from_rows(&[
+            &[0.0, 1.0, 0.0],
+            &[-1.0 - kc1 * g, -0.1 - 10.0 * c, 100.0 - 10.0 * a0],
+            &[0.0, -c, -a0],
+        ]);
+        let mut r = Matrix::zeros(3);
+        r.set(1, 0, kc1 * g);
+        let dde = LinearDde::new(l, vec![(0.75, r)]).unwrap();
+        let mut p = CharPoly::default();
+        for n in [8, 12] {
+            p.build(&dde, n, 0);
+            let x = generator_matrix(&dde, n, Discretisation::Reduced);
+            let ev = dense_eigenvalues(x.as_ref(), Eigensolver::Faer).unwrap();
+            let mut re: Vec<f64> = ev.iter().map(|s| s.re * p.scale).collect();
+            re.sort_by(|a, b| b.total_cmp(a));
+            // midpoints between distinct real parts among the rightmost eigenvalues
+            for k in 0..6 {
+                if re[k] - re[k + 1] < 1e-3 {
+                    continue;
+                }
+                let sigma = 0.5 * (re[k] + re[k + 1]);
+                let want = re.iter().filter(|&&v| v > sigma).count();
+                let got = p.count_right(sigma).or_else(|| p.count_right_sharp(sigma));
+                assert_eq!(got, Some(want), "N {n}, sigma {sigma}: {re:?}");
+            }
+        }
+    }
 }
