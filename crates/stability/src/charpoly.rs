@@ -103,10 +103,22 @@ fn taylor_into(n: usize, diff: impl Fn(usize) -> f64, h: &mut [f64], h_abs: &mut
     }
 }
 
+/// The nodes and the `N`-only polynomials `δ`, `n` at `x = −1` of one `N`.
+#[derive(Clone, Debug, Default)]
+struct PerN {
+    n: usize,
+    nodes: Vec<f64>,
+    delta: Vec<f64>,
+    delta_abs: Vec<f64>,
+    end: Vec<f64>,
+    end_abs: Vec<f64>,
+}
+
 /// Scratch and result of [`CharPoly::build`].
 #[derive(Clone, Debug, Default)]
 pub(crate) struct CharPoly {
     cached_n: usize,
+    cache: Vec<PerN>,
     nodes: Vec<f64>,
     delta: Vec<f64>,
     delta_abs: Vec<f64>,
@@ -125,6 +137,8 @@ pub(crate) struct CharPoly {
     ptil_abs: Vec<f64>,
     u: Vec<f64>,
     u_abs: Vec<f64>,
+    /// `ũ_k` of every delay term, `d` coefficients each.
+    u_terms: Vec<f64>,
     /// `P_N`, highest power first (degree `d + N`).
     pub(crate) coef: Vec<f64>,
     /// The same program on absolute values (rounding error ≤ `γ_depth · bound`).
@@ -138,6 +152,20 @@ pub(crate) struct CharPoly {
     shifted_abs: Vec<f64>,
     rows: [Vec<f64>; 3],
     errs: [Vec<f64>; 3],
+}
+
+/// Principal square root without the polar form (no `atan2`/`hypot`/`sincos`).
+fn csqrt(z: Complex64) -> Complex64 {
+    let r = z.norm_sqr().sqrt();
+    if r == 0.0 {
+        return z;
+    }
+    let t = (0.5 * (r + z.re.abs())).sqrt();
+    if z.re >= 0.0 {
+        Complex64::new(t, 0.5 * z.im / t)
+    } else {
+        Complex64::new(0.5 * z.im.abs() / t, t.copysign(z.im))
+    }
 }
 
 /// A double-double number `hi + lo` (Dekker 1971; Hida–Li–Bailey's QD algorithms).
@@ -208,33 +236,63 @@ pub(crate) fn single_delayed(dde: &LinearDde) -> Option<usize> {
 }
 
 impl CharPoly {
+    /// Make the nodes and the `N`-only polynomials those of `n`: from the cache of recently
+    /// used `N` (an adaptive sequence alternates between a few), or computed.
+    fn switch_nodes(&mut self, n: usize) {
+        if self.cached_n != 0 {
+            self.cache.push(PerN {
+                n: self.cached_n,
+                nodes: std::mem::take(&mut self.nodes),
+                delta: std::mem::take(&mut self.delta),
+                delta_abs: std::mem::take(&mut self.delta_abs),
+                end: std::mem::take(&mut self.end),
+                end_abs: std::mem::take(&mut self.end_abs),
+            });
+            if self.cache.len() > 8 {
+                self.cache.remove(0);
+            }
+        }
+        self.cached_n = n;
+        if let Some(pos) = self.cache.iter().position(|c| c.n == n) {
+            let c = self.cache.remove(pos);
+            (
+                self.nodes,
+                self.delta,
+                self.delta_abs,
+                self.end,
+                self.end_abs,
+            ) = (c.nodes, c.delta, c.delta_abs, c.end, c.end_abs);
+            return;
+        }
+        self.nodes.resize(n + 1, 0.0);
+        nodes_into(n, &mut self.nodes);
+        for v in [
+            &mut self.delta,
+            &mut self.delta_abs,
+            &mut self.end,
+            &mut self.end_abs,
+        ] {
+            v.resize(n + 1, 0.0);
+        }
+        let h = std::f64::consts::PI / (2.0 * n as f64);
+        // x_0 − x_i and x_N − x_i to full relative accuracy (as the differentiation matrix)
+        let nd = |a: usize, i: usize| {
+            2.0 * (h * (i + a) as f64).sin() * (h * (i as f64 - a as f64)).sin()
+        };
+        taylor_into(n, |i| nd(0, i), &mut self.delta, &mut self.delta_abs);
+        taylor_into(n, |i| nd(n, i), &mut self.end, &mut self.end_abs);
+    }
+
     /// Build `P_N` for `dde` (one delayed component `j`) with `n` Chebyshev intervals.
     pub(crate) fn build(&mut self, dde: &LinearDde, n: usize, j: usize) {
         let d = dde.dim();
         let tau = dde.tau_max();
         self.scale = 0.5 * tau;
         if self.cached_n != n {
-            self.nodes.resize(n + 1, 0.0);
-            nodes_into(n, &mut self.nodes);
-            for v in [
-                &mut self.delta,
-                &mut self.delta_abs,
-                &mut self.end,
-                &mut self.end_abs,
-                &mut self.nk,
-                &mut self.nk_abs,
-            ] {
-                v.resize(n + 1, 0.0);
-            }
-            let h = std::f64::consts::PI / (2.0 * n as f64);
-            // x_0 − x_i and x_N − x_i to full relative accuracy (as the differentiation matrix)
-            let nd = |a: usize, i: usize| {
-                2.0 * (h * (i + a) as f64).sin() * (h * (i as f64 - a as f64)).sin()
-            };
-            taylor_into(n, |i| nd(0, i), &mut self.delta, &mut self.delta_abs);
-            taylor_into(n, |i| nd(n, i), &mut self.end, &mut self.end_abs);
-            self.cached_n = n;
+            self.switch_nodes(n);
         }
+        self.nk.resize(n + 1, 0.0);
+        self.nk_abs.resize(n + 1, 0.0);
         // Faddeev–LeVerrier on Ã = (τ/2) A_0: B_0 = I, c_k = −tr(Ã B_{k−1})/k, B_k = Ã B_{k−1} + c_k I.
         let s = self.scale;
         self.at.resize(d * d, 0.0);
@@ -308,6 +366,7 @@ impl CharPoly {
         self.u.resize(d, 0.0);
         self.u_abs.resize(d, 0.0);
         let nodes = &self.nodes;
+        self.u_terms.clear();
         for term in dde.terms() {
             for i in 0..d {
                 let (mut v, mut va) = (0.0, 0.0);
@@ -319,6 +378,7 @@ impl CharPoly {
                 self.u[i] = v;
                 self.u_abs[i] = va;
             }
+            self.u_terms.extend_from_slice(&self.u);
             let (nk, nk_abs): (&[f64], &[f64]) = if term.tau == tau {
                 (&self.end, &self.end_abs)
             } else {
@@ -336,6 +396,39 @@ impl CharPoly {
         // depth: Faddeev–LeVerrier (d steps of a d-term dot product, a trace, a division),
         // the Taylor products (N + 1), the products and sums of the convolutions
         self.depth = d * (2 * d + 3) + (n + 2) + 2 * (d + n + 2) + 2 * dde.terms().len() + 8;
+    }
+
+    /// `det Δ(s)` up to the constant factor `(τ/2)^d`, and its derivative, from the
+    /// Faddeev–LeVerrier coefficients of the last [`CharPoly::build`] (for `dde`):
+    /// `det Δ(s) = det(sI − A_0) − Σ_k e_jᵀ adj(sI − A_0) a_k e^{−sτ_k}` (the matrix
+    /// determinant lemma, `Δ(s) = sI − A_0 − Σ_k a_k e_jᵀ e^{−sτ_k}` being a rank-one update)
+    /// `= (τ/2)^{−d} (p̃(w) − Σ_k ũ_k(w) e^{−sτ_k})`, `w = sτ/2`.
+    pub(crate) fn det(&self, dde: &LinearDde, s: Complex64) -> (Complex64, Complex64) {
+        let zero = Complex64::new(0.0, 0.0);
+        let w = s * self.scale;
+        let horner = |c: &[f64]| {
+            let (mut p, mut dp) = (zero, zero);
+            for &a in c {
+                dp = dp * w + p;
+                p = p * w + a;
+            }
+            (p, dp)
+        };
+        let (mut f, dp) = horner(&self.ptil);
+        let mut df = dp * self.scale;
+        let d = self.ptil.len() - 1;
+        for (term, u) in dde.terms().iter().zip(self.u_terms.chunks_exact(d)) {
+            let e = (-s * term.tau).exp();
+            let (uw, duw) = horner(u);
+            f -= uw * e;
+            df += (term.tau * uw - self.scale * duw) * e;
+        }
+        (f, df)
+    }
+
+    /// `(τ/2)^{−d}`: [`CharPoly::det`] times this is `det Δ`.
+    pub(crate) fn det_factor(&self) -> f64 {
+        self.scale.powi(-((self.ptil.len() - 1) as i32))
     }
 
     /// Degree of the last built polynomial.
@@ -573,7 +666,7 @@ impl CharPoly {
                 g -= inv;
                 h -= inv * inv;
             }
-            let sq = ((m - 1.0) * (m * h - g * g)).sqrt();
+            let sq = csqrt((m - 1.0) * (m * h - g * g));
             let (d1, d2) = (g + sq, g - sq);
             let den = if d1.norm_sqr() >= d2.norm_sqr() {
                 d1
@@ -583,7 +676,7 @@ impl CharPoly {
             let step = if den.norm_sqr() > 0.0 {
                 m / den
             } else {
-                Complex64::from_polar(1.0 + w.norm(), it as f64)
+                Complex64::from_polar(1.0 + w.norm_sqr().sqrt(), it as f64)
             };
             // break rare limit cycles with a fractional step
             let step = if it > 0 && it % 10 == 0 {
@@ -591,13 +684,15 @@ impl CharPoly {
             } else {
                 step
             };
-            let size = step.norm();
+            let size = step.norm_sqr().sqrt();
             w -= step;
             if !(w.re.is_finite() && w.im.is_finite()) {
                 return None;
             }
-            let scale = w.norm().max(1e-300);
-            if size <= 4.0 * f64::EPSILON * scale || (size <= 1e-9 * scale && size >= last) {
+            let scale = w.norm_sqr().sqrt().max(1e-300);
+            // cubic convergence: after a step of relative size 1e-8 the error is at the
+            // rounding level
+            if size <= 1e-8 * scale || size >= last && size <= 1e-5 * scale {
                 return Some(w);
             }
             last = size;

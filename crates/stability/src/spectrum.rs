@@ -424,11 +424,41 @@ impl Workspace {
         tol: f64,
         max_iter: usize,
     ) -> Option<Root> {
+        self.newton_impl(dde, s0, tol, max_iter, false)
+    }
+
+    /// [`Workspace::newton`]; with `fast`, the iterations run on the scalar form of
+    /// `det Δ` from the last built characteristic polynomial ([`CharPoly::det`], a few
+    /// Horner steps instead of a complex LU per evaluation) until they converge, and the
+    /// final steps (which decide convergence and the reported error) on the full `det Δ`
+    /// (with the scalar form's derivative: only the value decides where Newton ends).
+    fn newton_impl(
+        &mut self,
+        dde: &LinearDde,
+        s0: Complex64,
+        tol: f64,
+        max_iter: usize,
+        fast: bool,
+    ) -> Option<Root> {
         let mut s = s0;
         let mut last = f64::INFINITY;
+        // 0: scalar form; 1: full det Δ with the scalar form's derivative; 2: full det Δ and
+        // derivative (the dense route)
+        let mut phase = if fast { 0 } else { 2 };
         for _ in 0..max_iter {
-            let (f, df) = self.determinant(dde, s);
+            let (f, df) = match phase {
+                0 => self.poly.det(dde, s),
+                1 => {
+                    let f = self.det_only(dde, s);
+                    (f, self.poly.det(dde, s).1 * self.poly.det_factor())
+                }
+                _ => self.determinant(dde, s),
+            };
             if f == Complex64::new(0.0, 0.0) {
+                if phase == 0 {
+                    phase = 1;
+                    continue;
+                }
                 last = 0.0;
                 break;
             }
@@ -450,6 +480,12 @@ impl Workspace {
             let stalled = size <= tol * scale && size >= 0.5 * last;
             last = size;
             if size <= 1e-3 * tol * scale || stalled {
+                if phase == 0 {
+                    // polish and decide on the full determinant
+                    phase = 1;
+                    last = f64::INFINITY;
+                    continue;
+                }
                 break;
             }
         }
@@ -611,7 +647,9 @@ impl Workspace {
         let cand = std::mem::take(&mut self.zeros);
         let mut memo = std::mem::take(&mut self.memo);
         let stop = refine_core(&cand[..k], opts, out, &mut |i| {
-            *memo[i].get_or_insert_with(|| self.newton(dde, cand[i], opts.tol, opts.max_newton))
+            *memo[i].get_or_insert_with(|| {
+                self.newton_impl(dde, cand[i], opts.tol, opts.max_newton, true)
+            })
         });
         self.zeros = cand;
         self.memo = memo;
