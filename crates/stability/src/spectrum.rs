@@ -445,6 +445,11 @@ impl Workspace {
         // 0: scalar form; 1: full det Δ with the scalar form's derivative; 2: full det Δ and
         // derivative (the dense route)
         let mut phase = if fast { 0 } else { 2 };
+        // |z|: the dense route keeps `hypot`; the fast route skips its cost (no overflow
+        // concern at |z| < 1e150)
+        let abs = |z: Complex64| {
+            if fast { z.norm_sqr().sqrt() } else { z.norm() }
+        };
         for _ in 0..max_iter {
             let (f, df) = match phase {
                 0 => self.poly.det(dde, s),
@@ -462,20 +467,20 @@ impl Workspace {
                 last = 0.0;
                 break;
             }
-            if df.norm().is_nan() || df.norm() == 0.0 {
+            if abs(df).is_nan() || abs(df) == 0.0 {
                 return None;
             }
             let mut step = f / df;
-            let lim = 0.5 * s.norm().max(1.0);
-            if step.norm() > lim {
-                step *= lim / step.norm();
+            let lim = 0.5 * abs(s).max(1.0);
+            if abs(step) > lim {
+                step *= lim / abs(step);
             }
-            let size = step.norm();
+            let size = abs(step);
             s -= step;
             if !(s.re.is_finite() && s.im.is_finite()) {
                 return None;
             }
-            let scale = s.norm().max(1.0);
+            let scale = abs(s).max(1.0);
             // converged, or at the rounding floor (a step no longer shrinking once tiny)
             let stalled = size <= tol * scale && size >= 0.5 * last;
             last = size;
