@@ -744,9 +744,11 @@ fn gap_midpoint(known: &[Complex64], hi: f64, width: f64) -> f64 {
     }
 }
 
-/// Largest `N` for which the fast route is tried (the Routh array loses accuracy as the
-/// degree grows; above this it rarely certifies, see `docs/perf/stability.md`).
-const FAST_MAX_NODES: usize = 20;
+/// Largest `N` for which the fast route is tried. The Routh array loses accuracy as the
+/// degree grows: on random LuGre-like DDEs the route certifies ≥ 98 % of the levels up to
+/// `N = 16`, 65 % at 18 and 20 % at 20 (`docs/perf/stability.md`); above, a failed attempt
+/// would mostly add its cost to the dense solve.
+const FAST_MAX_NODES: usize = 16;
 
 /// Where [`refine_core`] stopped.
 struct Stop {
