@@ -1,9 +1,10 @@
 //! Rightmost characteristic roots: eigenvalues of the discretised generator
 //! ([`crate::generator`]) refined by Newton's method on `det Δ(s) = 0`.
 //!
-//! 1. Build the (reduced) generator `A_N` and compute all its eigenvalues with faer's dense
-//!    real eigenvalue solver (Hessenberg + multishift QR), sequentially (`Par::Seq`): the
-//!    callers run many points in parallel, faer must not nest its own parallelism inside.
+//! 1. Build the (reduced) generator `A_N` and compute all its eigenvalues with a dense
+//!    solver (the built-in Francis QR up to dimension 64, faer's above; sequentially:
+//!    the callers run many points in parallel) — or, with one delayed component, only the
+//!    rightmost ones, certified, by the fast route below.
 //! 2. Take the candidates with `Im ≥ 0` (one per conjugate pair), rightmost first, and refine
 //!    each by Newton on `det Δ(s)` (derivative by Jacobi's formula, `dde`). A candidate is kept
 //!    if Newton converges (last step `≤ tol·max(1, |s|)`) with a relative residual
@@ -22,6 +23,36 @@
 //!    condition), not that of the discretisation; `N` only has to be large enough for no
 //!    rightmost root to be missing. At `max_nodes` the resolved prefix of the roots is kept,
 //!    and the status is `NoConvergence` only if not even the rightmost root is resolved.
+//!
+//!
+//! ## The fast route (one delayed component)
+//!
+//! Step 1 needs every eigenvalue only to hand step 2 its candidates in order of real part,
+//! and step 2 stops at the first candidate left of `T = min(0, leftmost kept root, Re c_q)`
+//! (`c_q`: the candidate whose root was the `roots`-th kept). So it is enough to know every
+//! eigenvalue with real part `≥ T`, in order. With exactly one delayed component
+//! ([`crate::charpoly`]) the eigenvalues are the zeros of a polynomial `P_N` of degree
+//! `d + N` built in `O(d⁴ + dN + N²)`, and the number of its zeros right of a line
+//! `Re s = σ` is a Routh count guarded against rounding errors (the answer is exact or
+//! "unknown"). Per level `N` ([`Options::fast`], reduced discretisation, `Eigensolver::Auto`,
+//! `N ≤ 16`, `d ≤ 8`):
+//!
+//! 1. build `P_N`; find zeros one at a time by Laguerre's method with implicit deflation,
+//!    from [`Options::guesses`], then the previous level's zeros, then 0;
+//! 2. keep a line `σ` right of which *all* zeros are known (certified by a count equal to
+//!    the number of known zeros right of it), refine (step 2, same code as the dense route)
+//!    only the certified prefix, and move the line left — below `T` once `roots` roots are
+//!    kept, else below the next known zero — finding more zeros while the count exceeds
+//!    the known ones; done when `T` lies right of the line;
+//! 3. if a count is unknown at two line positions, contradicts the known zeros, or no
+//!    further zero can be found, the level is solved by the dense route instead
+//!    ([`Spectrum::dense_solves`]).
+//!
+//! A certified level hands step 2 exactly the candidates the dense route would (the same
+//! eigenvalues, to rounding), so the spectrum has the same meaning either way; the Newton
+//! iterations of the fast route run on the scalar rank-one form of `det Δ`
+//! ([`crate::charpoly`]), with the last step and the residual on the full determinant.
+//! The adaptive sequence of `N` and its acceptance tests are unchanged.
 //!
 //! Known limits: a multiple root is reported once (its extra copies count as spurious), and
 //! `n_unstable` counts it once per conjugate pair member.
