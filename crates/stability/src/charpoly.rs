@@ -545,7 +545,8 @@ impl CharPoly {
                 sc.ea[k] += sa * sc.ea[k - 1];
             }
         }
-        // own rounding of the shift: γ_{2n} in u² on the absolute values (≤ ea / γ_depth)
+        // own rounding of the shift and of the array: u² (double-double) times the absolute
+        // values, propagated by the running analysis
         let g_in = gamma(self.depth + 2 * n + 2);
         let g_own = 8.0 * (2 * n + 4) as f64 * U * U;
         const SAFETY: f64 = 100.0;
@@ -568,7 +569,7 @@ impl CharPoly {
                 (&mut *v1, &mut *o1, &mut *g1)
             };
             v.push(a);
-            o.push(g_own * e / g_in.max(f64::MIN_POSITIVE));
+            o.push(g_own * e);
             let base = g.len();
             g.resize(base + m, 0.0);
             g[base + k] = 1.0;
@@ -840,7 +841,7 @@ mod tests {
         fn counts_are_right_or_unknown(
             d in 1usize..=4, j in 0usize..4, two in proptest::bool::ANY,
             a in proptest::collection::vec(-3.0..3.0f64, 24),
-            tau in 0.1..5.0f64, frac in 0.05..0.95f64, n in 1usize..=20,
+            tau in 0.1..5.0f64, frac in 0.05..0.95f64, n in 1usize..=28,
             pick in 0usize..24, offset in prop_oneof![Just(0.0), -1e-6..1e-6f64, -1.0..1.0f64],
         ) {
             let j = j % d;

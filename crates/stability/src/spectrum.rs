@@ -35,7 +35,7 @@
 //! `d + N` built in `O(d⁴ + dN + N²)`, and the number of its zeros right of a line
 //! `Re s = σ` is a Routh count guarded against rounding errors (the answer is exact or
 //! "unknown"). Per level `N` ([`Options::fast`], reduced discretisation, `Eigensolver::Auto`,
-//! `N ≤ 16`, `d ≤ 8`):
+//! `N ≤ 28`, `d ≤ 8`):
 //!
 //! 1. build `P_N`; find zeros one at a time by Laguerre's method with implicit deflation,
 //!    from [`Options::guesses`], then the previous level's zeros, then 0;
@@ -776,10 +776,10 @@ fn gap_midpoint(known: &[Complex64], hi: f64, width: f64) -> f64 {
 }
 
 /// Largest `N` for which the fast route is tried. The Routh array loses accuracy as the
-/// degree grows: on random LuGre-like DDEs the route certifies ≥ 98 % of the levels up to
-/// `N = 16`, 65 % at 18 and 20 % at 20 (`docs/perf/stability.md`); above, a failed attempt
-/// would mostly add its cost to the dense solve.
-const FAST_MAX_NODES: usize = 16;
+/// degree grows: on random LuGre-like DDEs the route certifies every level up to `N = 24`,
+/// 298 / 300 at 28, 28 % at 32 and none at 36 (`docs/perf/stability.md`); above, a failed
+/// attempt would mostly add its cost to the dense solve.
+const FAST_MAX_NODES: usize = 28;
 
 /// Where [`refine_core`] stopped.
 struct Stop {

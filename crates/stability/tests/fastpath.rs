@@ -77,7 +77,7 @@ proptest! {
     #[test]
     fn fast_route_gives_the_dense_spectrum_at_fixed_n(
         a in proptest::collection::vec(-3.0..3.0f64, 24), tau in 0.2..4.0f64,
-        n in 2usize..=16, roots in 1usize..=3,
+        n in 2usize..=28, roots in 1usize..=3,
     ) {
         prop_assume!(a[9] != 0.0 || a[10] != 0.0);
         let dde = one_delayed(3, 0, &a, &[tau]);
@@ -145,7 +145,7 @@ fn falls_back_to_the_dense_solve_where_the_route_does_not_apply() {
     let sp = rightmost_roots(
         &dde,
         &Options {
-            nodes: Some(30),
+            nodes: Some(40),
             ..Options::default()
         },
     )
