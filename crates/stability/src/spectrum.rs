@@ -613,8 +613,16 @@ impl Workspace {
         // every zero with Re w > `certified` is known
         let mut certified = f64::INFINITY;
         loop {
+            // all `deg` zeros found and distinct: the list is complete (by the degree)
+            if certified > f64::NEG_INFINITY && self.known.len() == deg && distinct(&self.known) {
+                certified = f64::NEG_INFINITY;
+            }
             let k = self.zeros.partition_point(|z| z.re * scale > certified);
             let stop = self.refine_prefix(dde, k, opts, out);
+            if certified == f64::NEG_INFINITY {
+                // every candidate was available to the refinement, as on the dense route
+                return true;
+            }
             // The dense route refines candidates in order of real part until `roots` roots
             // are kept (at candidate `q`), then stops at the first one with
             // `Re < min(0, leftmost kept)`. If every eigenvalue with real part
@@ -694,7 +702,8 @@ impl Workspace {
 
     /// One more zero of `P_N` (Laguerre with implicit deflation from the next start), added
     /// to `known` (with its conjugate) and, as `s = w/scale` with `Im ≥ 0`, to the sorted
-    /// `zeros`. `false` if none could be found.
+    /// `zeros`. `false` if none could be found, or if it lies (nearly) on a known one or on
+    /// the real axis without being real.
     fn find_zero(&mut self, opts: &Options, starts: &mut Starts, deg: usize, scale: f64) -> bool {
         loop {
             if self.known.len() >= deg {
@@ -731,6 +740,14 @@ impl Workspace {
             } else {
                 z
             };
+            // a (nearly) multiple zero, or a pair (nearly) on the real axis, is ambiguous:
+            // the dense solve may return it as one complex candidate or as two real ones
+            let tol = NEAR_MULTIPLE * z.norm().max(1.0);
+            if (z.im != 0.0 && 2.0 * z.im.abs() <= tol)
+                || self.known.iter().any(|y| (z - y).norm() <= tol)
+            {
+                return false;
+            }
             self.known.push(z);
             if z.im != 0.0 {
                 self.known.push(z.conj());
@@ -742,6 +759,19 @@ impl Workspace {
             return true;
         }
     }
+}
+
+/// Zeros closer than `NEAR_MULTIPLE · max(1, |w|)` make the fast route give up (a multiple
+/// zero is resolved only to about `√ε`).
+const NEAR_MULTIPLE: f64 = 1e-6;
+
+/// No two zeros (with multiplicity, conjugates included) within `NEAR_MULTIPLE · max(1, |z|)`
+/// of each other: a zero found twice (instead of a missing one) or a multiple zero would be.
+fn distinct(known: &[Complex64]) -> bool {
+    known.iter().enumerate().all(|(i, z)| {
+        let tol = NEAR_MULTIPLE * z.norm().max(1.0);
+        known[i + 1..].iter().all(|y| (z - y).norm() > tol)
+    })
 }
 
 /// Position in the list of Laguerre starts (guesses, previous level's zeros, then 0).

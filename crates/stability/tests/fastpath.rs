@@ -162,17 +162,54 @@ fn falls_back_to_the_dense_solve_where_the_route_does_not_apply() {
     .unwrap();
     let sp = rightmost_roots(&two, &Options::default()).unwrap();
     assert!(sp.solves >= 1 && sp.dense_solves == sp.solves);
-    // fewer roots than requested at a coarse N (the N = 4 discretisation of the paper's point
-    // resolves only the first): the refinement would look at every candidate, the route
-    // cannot certify that and the level goes dense; the next level is fast again
-    let opts = Options {
-        min_nodes: 4,
-        ..Options::default()
-    };
-    let sp = rightmost_roots(&dde, &opts).unwrap();
-    assert!(
-        sp.dense_solves >= 1 && sp.dense_solves < sp.solves,
-        "{sp:?}"
-    );
-    check(&dde, &opts).unwrap();
+    // explicitly off
+    let sp = rightmost_roots(
+        &dde,
+        &Options {
+            fast: false,
+            ..Options::default()
+        },
+    )
+    .unwrap();
+    assert!(sp.solves >= 1 && sp.dense_solves == sp.solves);
+}
+
+/// The spurious-root trap x' = −x + y(t − 20), y' = −y (double eigenvalue −1, generator
+/// eigenvalues right of it): the route meets the double zero (its two copies within √ε),
+/// which the dense solve may return as one complex candidate or as two real ones, so it
+/// gives up and every level goes dense — a deliberate fallback, same spectrum.
+#[test]
+fn spurious_root_trap_gives_the_dense_spectrum() {
+    let trap = LinearDde::new(
+        Matrix::from_rows(&[&[-1.0, 0.0], &[0.0, -1.0]]),
+        vec![(20.0, Matrix::from_rows(&[&[0.0, 1.0], &[0.0, 0.0]]))],
+    )
+    .unwrap();
+    for opts in [
+        Options {
+            max_nodes: 40,
+            ..Options::default()
+        },
+        Options {
+            nodes: Some(10),
+            ..Options::default()
+        },
+        Options {
+            nodes: Some(20),
+            roots: 1,
+            ..Options::default()
+        },
+    ] {
+        let x = rightmost_roots(&trap, &opts).unwrap();
+        let y = rightmost_roots(
+            &trap,
+            &Options {
+                fast: false,
+                ..opts.clone()
+            },
+        )
+        .unwrap();
+        // a double root is resolved to about sqrt(ε) only
+        same_spectrum(&x, &y, 1e-6).unwrap();
+    }
 }
