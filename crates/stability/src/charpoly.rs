@@ -218,6 +218,7 @@ struct SharpScratch {
     v: [Vec<Dd>; 3],
     o: [Vec<f64>; 3],
     g: [Vec<f64>; 3],
+    dq: Vec<f64>,
 }
 
 /// The single delayed component of `dde`, if exactly one is delayed.
@@ -556,6 +557,7 @@ impl CharPoly {
         let [v0, v1, v2] = &mut sc.v;
         let [o0, o1, o2] = &mut sc.o;
         let [g0, g1, g2] = &mut sc.g;
+        let dq = &mut sc.dq;
         v0.clear();
         o0.clear();
         g0.clear();
@@ -596,6 +598,14 @@ impl CharPoly {
             v2.clear();
             o2.clear();
             g2.clear();
+            // dq = (d r0 − q d r1) / r1 (gradient of q)
+            dq.clear();
+            dq.extend(
+                g0[..m]
+                    .iter()
+                    .zip(&g1[..m])
+                    .map(|(&a, &b)| (a - qh * b) * inv1),
+            );
             for k in 0..v0.len() - 1 {
                 let x = v0[k + 1];
                 let (y, oy) = if k + 1 < v1.len() {
@@ -611,18 +621,19 @@ impl CharPoly {
                         + y.0.abs() * dq_own
                         + 8.0 * U * U * (x.0.abs() + qy.0.abs()),
                 );
-                // d(x − q y) = dx − q dy − y dq,  dq = (d r0 − q d r1) / r1
-                let base = g2.len();
-                g2.resize(base + m, 0.0);
+                // d(x − q y) = dx − q dy − y dq
                 let yh = y.0;
-                for i in 0..m {
-                    let dq = (g0[i] - qh * g1[i]) * inv1;
-                    let dy = if k + 1 < v1.len() {
-                        g1[(k + 1) * m + i]
-                    } else {
-                        0.0
-                    };
-                    g2[base + i] = g0[(k + 1) * m + i] - qh * dy - yh * dq;
+                let gx = &g0[(k + 1) * m..(k + 2) * m];
+                if k + 1 < v1.len() {
+                    let gy = &g1[(k + 1) * m..(k + 2) * m];
+                    g2.extend(
+                        gx.iter()
+                            .zip(gy)
+                            .zip(dq.iter())
+                            .map(|((&a, &b), &c)| a - qh * b - yh * c),
+                    );
+                } else {
+                    g2.extend(gx.iter().zip(dq.iter()).map(|(&a, &c)| a - yh * c));
                 }
             }
             if v2.is_empty() || !certain(v2[0], bound(&g2[..m], o2[0])) {

@@ -612,6 +612,7 @@ impl Workspace {
         let mut starts = Starts::default();
         // every zero with Re w > `certified` is known
         let mut certified = f64::INFINITY;
+        let mut try_cheap = true;
         loop {
             // all `deg` zeros found and distinct: the list is complete (by the degree)
             if certified > f64::NEG_INFINITY && self.known.len() == deg && distinct(&self.known) {
@@ -650,10 +651,14 @@ impl Workspace {
             let mut verdict = None;
             for width in [0.03, 0.1] {
                 let sigma = gap_midpoint(&self.known, hi, width * hi.abs().max(1.0));
-                let count = self
-                    .poly
-                    .count_right(sigma)
-                    .or_else(|| self.poly.count_right_sharp(sigma));
+                // the cheap guard, until it is inconclusive once at this level
+                let cheap = if try_cheap {
+                    self.poly.count_right(sigma)
+                } else {
+                    None
+                };
+                try_cheap &= cheap.is_some();
+                let count = cheap.or_else(|| self.poly.count_right_sharp(sigma));
                 if let Some(c) = count {
                     verdict = Some((sigma, c));
                     break;
@@ -723,7 +728,7 @@ impl Workspace {
             let w0 = if self
                 .known
                 .iter()
-                .any(|z| (z - w0).norm() <= 1e-8 * w0.norm().max(1.0))
+                .any(|z| (z - w0).norm_sqr() <= 1e-16 * w0.norm_sqr().max(1.0))
             {
                 w0 + Complex64::new(1e-3, 1e-3) * w0.norm().max(1.0)
             } else {
@@ -742,9 +747,9 @@ impl Workspace {
             };
             // a (nearly) multiple zero, or a pair (nearly) on the real axis, is ambiguous:
             // the dense solve may return it as one complex candidate or as two real ones
-            let tol = NEAR_MULTIPLE * z.norm().max(1.0);
+            let tol = NEAR_MULTIPLE * z.norm_sqr().sqrt().max(1.0);
             if (z.im != 0.0 && 2.0 * z.im.abs() <= tol)
-                || self.known.iter().any(|y| (z - y).norm() <= tol)
+                || self.known.iter().any(|y| (z - y).norm_sqr() <= tol * tol)
             {
                 return false;
             }
@@ -769,8 +774,10 @@ const NEAR_MULTIPLE: f64 = 1e-6;
 /// of each other: a zero found twice (instead of a missing one) or a multiple zero would be.
 fn distinct(known: &[Complex64]) -> bool {
     known.iter().enumerate().all(|(i, z)| {
-        let tol = NEAR_MULTIPLE * z.norm().max(1.0);
-        known[i + 1..].iter().all(|y| (z - y).norm() > tol)
+        let tol = NEAR_MULTIPLE * z.norm_sqr().sqrt().max(1.0);
+        known[i + 1..]
+            .iter()
+            .all(|y| (z - y).norm_sqr() > tol * tol)
     })
 }
 
