@@ -429,7 +429,7 @@ impl CharPoly {
 
     /// `(τ/2)^{−d}`: [`CharPoly::det`] times this is `det Δ`.
     pub(crate) fn det_factor(&self) -> f64 {
-        self.scale.powi(-((self.ptil.len() - 1) as i32))
+        self.scale.powi(-(self.ptil.len().saturating_sub(1) as i32))
     }
 
     /// Degree of the last built polynomial.

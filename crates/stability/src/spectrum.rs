@@ -475,7 +475,9 @@ impl Workspace {
         let mut last = f64::INFINITY;
         // 0: scalar form; 1: full det Δ with the scalar form's derivative; 2: full det Δ and
         // derivative (the dense route)
-        let mut phase = if fast { 0 } else { 2 };
+        // (the scalar form's derivative needs the factor (τ/2)^{−d} to be representable)
+        let factor = if fast { self.poly.det_factor() } else { 1.0 };
+        let mut phase = if fast && factor.is_normal() { 0 } else { 2 };
         // |z|: the dense route keeps `hypot`; the fast route skips its cost (no overflow
         // concern at |z| < 1e150)
         let abs = |z: Complex64| {
@@ -486,7 +488,7 @@ impl Workspace {
                 0 => self.poly.det(dde, s),
                 1 => {
                     let f = self.det_only(dde, s);
-                    (f, self.poly.det(dde, s).1 * self.poly.det_factor())
+                    (f, self.poly.det(dde, s).1 * factor)
                 }
                 _ => self.determinant(dde, s),
             };
