@@ -43,10 +43,14 @@
 //!    the number of known zeros right of it), refine (step 2, same code as the dense route)
 //!    only the certified prefix, and move the line left — below `T` once `roots` roots are
 //!    kept, else below the next known zero — finding more zeros while the count exceeds
-//!    the known ones; done when `T` lies right of the line;
-//! 3. if a count is unknown at two line positions, contradicts the known zeros, or no
-//!    further zero can be found, the level is solved by the dense route instead
-//!    ([`Spectrum::dense_solves`]).
+//!    the known ones; done when `T` lies right of the line, or when all `d + N` zeros are
+//!    known and distinct (complete by the degree: the case of a coarse level that resolves
+//!    fewer roots than requested, where step 2 looks at every candidate);
+//! 3. if a count is unknown at two line positions or contradicts the known zeros, if no
+//!    further zero can be found, or if a zero lies within `1e-6` (relative) of another or
+//!    of its own conjugate (a multiple zero or a nearly real pair, which the dense solve may
+//!    return as one complex or two real candidates), the level is solved by the dense route
+//!    instead ([`Spectrum::dense_solves`]).
 //!
 //! A certified level hands step 2 exactly the candidates the dense route would (the same
 //! eigenvalues, to rounding), so the spectrum has the same meaning either way; the Newton
