@@ -650,6 +650,40 @@ impl CharPoly {
         Some(changes)
     }
 
+    /// A zero of `P_N(w) / Π_{z ∈ known} (w − z)` by Newton's method from `w0` (which
+    /// stays near `w0` when it starts close to a zero, unlike Laguerre's larger steps):
+    /// `None` unless it converges within `max_iter` steps.
+    pub(crate) fn newton_deflated(
+        &self,
+        known: &[Complex64],
+        w0: Complex64,
+        max_iter: usize,
+    ) -> Option<Complex64> {
+        let mut w = w0;
+        for _ in 0..max_iter {
+            let (p, dp, _) = self.eval2(w);
+            if p == Complex64::new(0.0, 0.0) {
+                return Some(w);
+            }
+            let mut g = dp / p;
+            for &z in known {
+                g -= (w - z).inv();
+            }
+            if g.norm_sqr() == 0.0 {
+                return None;
+            }
+            let step = g.inv();
+            w -= step;
+            if !(w.re.is_finite() && w.im.is_finite()) {
+                return None;
+            }
+            if step.norm_sqr() <= 1e-20 * w.norm_sqr().max(1e-300) {
+                return Some(w);
+            }
+        }
+        None
+    }
+
     /// A zero of `P_N(w) / Π_{z ∈ known} (w − z)` by Laguerre's method from `w0`
     /// (implicit deflation: the iteration runs on `P_N` itself, so no accuracy is lost to
     /// deflated coefficients). `known` lists zeros with multiplicity, conjugates included.

@@ -740,7 +740,12 @@ impl Workspace {
             } else {
                 w0
             };
-            let Some(z) = self.poly.laguerre(&self.known, w0, 60) else {
+            let z = if last_resort {
+                None
+            } else {
+                self.poly.newton_deflated(&self.known, w0, 8)
+            };
+            let Some(z) = z.or_else(|| self.poly.laguerre(&self.known, w0, 60)) else {
                 if last_resort {
                     return false;
                 }
