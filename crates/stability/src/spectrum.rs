@@ -1,9 +1,10 @@
 //! Rightmost characteristic roots: eigenvalues of the discretised generator
 //! ([`crate::generator`]) refined by Newton's method on `det Δ(s) = 0`.
 //!
-//! 1. Build the (reduced) generator `A_N` and compute all its eigenvalues with faer's dense
-//!    real eigenvalue solver (Hessenberg + multishift QR), sequentially (`Par::Seq`): the
-//!    callers run many points in parallel, faer must not nest its own parallelism inside.
+//! 1. Build the (reduced) generator `A_N` and compute all its eigenvalues with a dense
+//!    solver (the built-in Francis QR up to dimension 64, faer's above; sequentially:
+//!    the callers run many points in parallel) — or, with one delayed component, only the
+//!    rightmost ones, certified, by the fast route below.
 //! 2. Take the candidates with `Im ≥ 0` (one per conjugate pair), rightmost first, and refine
 //!    each by Newton on `det Δ(s)` (derivative by Jacobi's formula, `dde`). A candidate is kept
 //!    if Newton converges (last step `≤ tol·max(1, |s|)`) with a relative residual
@@ -23,10 +24,45 @@
 //!    rightmost root to be missing. At `max_nodes` the resolved prefix of the roots is kept,
 //!    and the status is `NoConvergence` only if not even the rightmost root is resolved.
 //!
+//!
+//! ## The fast route (one delayed component)
+//!
+//! Step 1 needs every eigenvalue only to hand step 2 its candidates in order of real part,
+//! and step 2 stops at the first candidate left of `T = min(0, leftmost kept root, Re c_q)`
+//! (`c_q`: the candidate whose root was the `roots`-th kept). So it is enough to know every
+//! eigenvalue with real part `≥ T`, in order. With exactly one delayed component
+//! ([`crate::charpoly`]) the eigenvalues are the zeros of a polynomial `P_N` of degree
+//! `d + N` built in `O(d⁴ + dN + N²)`, and the number of its zeros right of a line
+//! `Re s = σ` is a Routh count guarded against rounding errors (the answer is exact or
+//! "unknown"). Per level `N` ([`Options::fast`], reduced discretisation, `Eigensolver::Auto`,
+//! `N ≤ 28`, `d ≤ 8`):
+//!
+//! 1. build `P_N`; find zeros one at a time by Laguerre's method with implicit deflation,
+//!    from [`Options::guesses`], then the previous level's zeros, then 0;
+//! 2. keep a line `σ` right of which *all* zeros are known (certified by a count equal to
+//!    the number of known zeros right of it), refine (step 2, same code as the dense route)
+//!    only the certified prefix, and move the line left — below `T` once `roots` roots are
+//!    kept, else below the next known zero — finding more zeros while the count exceeds
+//!    the known ones; done when `T` lies right of the line, or when all `d + N` zeros are
+//!    known and distinct (complete by the degree: the case of a coarse level that resolves
+//!    fewer roots than requested, where step 2 looks at every candidate);
+//! 3. if a count is unknown at two line positions or contradicts the known zeros, if no
+//!    further zero can be found, or if a zero lies within `1e-6` (relative) of another or
+//!    of its own conjugate (a multiple zero or a nearly real pair, which the dense solve may
+//!    return as one complex or two real candidates), the level is solved by the dense route
+//!    instead ([`Spectrum::dense_solves`]).
+//!
+//! A certified level hands step 2 exactly the candidates the dense route would (the same
+//! eigenvalues, to rounding), so the spectrum has the same meaning either way; the Newton
+//! iterations of the fast route run on the scalar rank-one form of `det Δ`
+//! ([`crate::charpoly`]), with the last step and the residual on the full determinant.
+//! The adaptive sequence of `N` and its acceptance tests are unchanged.
+//!
 //! Known limits: a multiple root is reported once (its extra copies count as spurious), and
 //! `n_unstable` counts it once per conjugate pair member.
 
 use crate::StabilityError;
+use crate::charpoly::CharPoly;
 use crate::generator::{Discretisation, GeneratorScratch, generator_dim};
 use dde::{Complex64, LinearDde, Status, complex_det, complex_det_and_derivative};
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -64,6 +100,17 @@ pub struct Options {
     /// resolves, `|s| τ_max ≤ resolution · N` (Chebyshev interpolation of `e^{sθ}` on an
     /// interval of length `τ_max` needs about `e|s|τ_max/4` nodes) [1.0].
     pub resolution: f64,
+    /// Try the certified characteristic-polynomial route before the dense eigenvalue solve
+    /// [true]: with exactly one delayed component, the reduced `Discretisation` and
+    /// `Eigensolver::Auto`, the rightmost eigenvalues of the generator are found as zeros of its
+    /// characteristic polynomial and certified complete by a half-plane zero count
+    /// ([`crate::charpoly`] docs); when the count cannot be established the dense solve runs
+    /// as before. The result has the same meaning either way.
+    pub fast: bool,
+    /// Starting points for the fast route's zero search, e.g. the roots at a neighbouring
+    /// parameter point of a sweep (warm start) [none]. They change the speed, not the result:
+    /// the zeros found are certified complete whatever the starts.
+    pub guesses: Vec<Complex64>,
 }
 
 /// Which dense eigenvalue solver computes the spectrum of the generator.
@@ -95,6 +142,8 @@ impl Default for Options {
             eigensolver: Eigensolver::Auto,
             settle_tol: 1e-4,
             resolution: 1.0,
+            fast: true,
+            guesses: Vec::new(),
         }
     }
 }
@@ -138,6 +187,17 @@ impl Options {
         if self.max_newton < 1 {
             return bad("max_newton", self.max_newton as f64, ">= 1");
         }
+        if let Some(g) = self
+            .guesses
+            .iter()
+            .find(|g| !(g.re.is_finite() && g.im.is_finite()))
+        {
+            return bad(
+                "guesses",
+                if g.re.is_finite() { g.im } else { g.re },
+                "finite",
+            );
+        }
         Ok(())
     }
 }
@@ -168,8 +228,11 @@ pub struct Spectrum {
     pub residual: f64,
     /// Candidates refined and dropped as spurious (in the last discretisation).
     pub spurious: usize,
-    /// Eigenvalue problems solved.
+    /// Discretisations evaluated (one per `N` tried), by either route.
     pub solves: usize,
+    /// Of `solves`, those that needed the dense eigenvalue solve (the fast route was not
+    /// applicable or could not certify its zeros).
+    pub dense_solves: usize,
     /// `Ok`, or `NoConvergence` if the adaptive `N` reached `max_nodes` without the rightmost
     /// roots settling (the roots of the last `N` are still reported).
     pub status: Status,
@@ -184,6 +247,7 @@ impl Default for Spectrum {
             residual: 0.0,
             spurious: 0,
             solves: 0,
+            dense_solves: 0,
             status: Status::Ok,
         }
     }
@@ -218,6 +282,11 @@ pub struct Workspace {
     det_m: Vec<Complex64>,
     det_dm: Vec<Complex64>,
     det_scratch: Vec<Complex64>,
+    poly: CharPoly,
+    zeros: Vec<Complex64>,
+    memo: Vec<Option<Option<Root>>>,
+    known: Vec<Complex64>,
+    prev_zeros: Vec<Complex64>,
 }
 
 impl std::fmt::Debug for Workspace {
@@ -246,6 +315,11 @@ impl Default for Workspace {
             det_m: Vec::new(),
             det_dm: Vec::new(),
             det_scratch: Vec::new(),
+            poly: CharPoly::default(),
+            zeros: Vec::new(),
+            memo: Vec::new(),
+            known: Vec::new(),
+            prev_zeros: Vec::new(),
         }
     }
 }
@@ -385,32 +459,75 @@ impl Workspace {
         tol: f64,
         max_iter: usize,
     ) -> Option<Root> {
+        self.newton_impl(dde, s0, tol, max_iter, false)
+    }
+
+    /// [`Workspace::newton`]; with `fast`, the iterations run on the scalar form of
+    /// `det Δ` from the last built characteristic polynomial ([`CharPoly::det`], a few
+    /// Horner steps instead of a complex LU per evaluation) until they converge, and the
+    /// final steps (which decide convergence and the reported error) on the full `det Δ`
+    /// (with the scalar form's derivative: only the value decides where Newton ends).
+    fn newton_impl(
+        &mut self,
+        dde: &LinearDde,
+        s0: Complex64,
+        tol: f64,
+        max_iter: usize,
+        fast: bool,
+    ) -> Option<Root> {
         let mut s = s0;
         let mut last = f64::INFINITY;
+        // 0: scalar form; 1: full det Δ with the scalar form's derivative; 2: full det Δ and
+        // derivative (the dense route)
+        // (the scalar form's derivative needs the factor (τ/2)^{−d} to be representable)
+        let factor = if fast { self.poly.det_factor() } else { 1.0 };
+        let mut phase = if fast && factor.is_normal() { 0 } else { 2 };
+        // |z|: the dense route keeps `hypot`; the fast route skips its cost (no overflow
+        // concern at |z| < 1e150)
+        let abs = |z: Complex64| {
+            if fast { z.norm_sqr().sqrt() } else { z.norm() }
+        };
         for _ in 0..max_iter {
-            let (f, df) = self.determinant(dde, s);
+            let (f, df) = match phase {
+                0 => self.poly.det(dde, s),
+                1 => {
+                    let f = self.det_only(dde, s);
+                    (f, self.poly.det(dde, s).1 * factor)
+                }
+                _ => self.determinant(dde, s),
+            };
             if f == Complex64::new(0.0, 0.0) {
+                if phase == 0 {
+                    phase = 1;
+                    continue;
+                }
                 last = 0.0;
                 break;
             }
-            if df.norm().is_nan() || df.norm() == 0.0 {
+            if abs(df).is_nan() || abs(df) == 0.0 {
                 return None;
             }
             let mut step = f / df;
-            let lim = 0.5 * s.norm().max(1.0);
-            if step.norm() > lim {
-                step *= lim / step.norm();
+            let lim = 0.5 * abs(s).max(1.0);
+            if abs(step) > lim {
+                step *= lim / abs(step);
             }
-            let size = step.norm();
+            let size = abs(step);
             s -= step;
             if !(s.re.is_finite() && s.im.is_finite()) {
                 return None;
             }
-            let scale = s.norm().max(1.0);
+            let scale = abs(s).max(1.0);
             // converged, or at the rounding floor (a step no longer shrinking once tiny)
             let stalled = size <= tol * scale && size >= 0.5 * last;
             last = size;
             if size <= 1e-3 * tol * scale || stalled {
+                if phase == 0 {
+                    // polish and decide on the full determinant
+                    phase = 1;
+                    last = f64::INFINITY;
+                    continue;
+                }
                 break;
             }
         }
@@ -432,51 +549,359 @@ impl Workspace {
         })
     }
 
-    /// Refine the candidates of the last eigenvalue solve into `out`.
+    /// Refine the candidates of the last dense eigenvalue solve into `out`.
     fn refine(&mut self, dde: &LinearDde, opts: &Options, out: &mut Spectrum) {
-        out.roots.clear();
-        out.spurious = 0;
-        let mut leftmost_kept = f64::INFINITY;
-        for k in 0..self.cand.len() {
-            let c = self.cand[k];
-            if out.roots.len() >= opts.roots && c.re < 0.0 && c.re < leftmost_kept {
-                break;
+        let cand = std::mem::take(&mut self.cand);
+        refine_core(&cand, opts, out, &mut |k| {
+            self.newton(dde, cand[k], opts.tol, opts.max_newton)
+        });
+        finish(opts, out);
+        self.cand = cand;
+    }
+
+    /// One discretisation level with `n` intervals: the fast route if it applies and certifies,
+    /// else the dense eigenvalue solve; then refinement into `out`.
+    fn evaluate(
+        &mut self,
+        dde: &LinearDde,
+        n: usize,
+        opts: &Options,
+        out: &mut Spectrum,
+    ) -> Result<(), StabilityError> {
+        out.solves += 1;
+        out.nodes = n;
+        let fast = opts.fast
+            && opts.discretisation == Discretisation::Reduced
+            && opts.eigensolver == Eigensolver::Auto
+            && n <= FAST_MAX_NODES
+            && dde.dim() <= crate::charpoly::MAX_DIM
+            && !dde.terms().is_empty();
+        if fast
+            && let Some(j) = crate::charpoly::single_delayed(dde)
+            && self.fast_level(dde, n, j, opts, out)
+        {
+            finish(opts, out);
+            self.prev_zeros.clear();
+            self.prev_zeros.extend_from_slice(&self.zeros);
+            return Ok(());
+        }
+        out.dense_solves += 1;
+        self.eigenvalues(dde, n, opts.discretisation, opts.eigensolver)?;
+        self.refine(dde, opts, out);
+        self.prev_zeros.clear();
+        let k = self.cand.len().min(8);
+        self.prev_zeros.extend_from_slice(&self.cand[..k]);
+        Ok(())
+    }
+
+    /// The fast route at one level. Zeros of the characteristic polynomial `P_N` of the
+    /// reduced generator are found by Laguerre's method (from the guesses, the previous
+    /// level's zeros, then 0) and certified complete right of a line `Re w = σ` by a Routh
+    /// count; the refinement (`refine_core`, exactly as the dense route) runs on the
+    /// certified prefix only and is extended line by line until it covers every candidate the
+    /// dense route would refine. `false`: not certified (`out` is then overwritten by the
+    /// dense route).
+    fn fast_level(
+        &mut self,
+        dde: &LinearDde,
+        n: usize,
+        j: usize,
+        opts: &Options,
+        out: &mut Spectrum,
+    ) -> bool {
+        self.poly.build(dde, n, j);
+        let scale = self.poly.scale;
+        let deg = self.poly.degree();
+        self.zeros.clear();
+        self.memo.clear();
+        self.known.clear();
+        let mut starts = Starts::default();
+        // every zero with Re w > `certified` is known
+        let mut certified = f64::INFINITY;
+        let mut try_cheap = true;
+        loop {
+            // all `deg` zeros found and distinct: the list is complete (by the degree)
+            if certified > f64::NEG_INFINITY && self.known.len() == deg && distinct(&self.known) {
+                certified = f64::NEG_INFINITY;
             }
-            let root = self
-                .newton(dde, c, opts.tol, opts.max_newton)
-                .filter(|r| r.residual <= opts.residual_tol);
-            let Some(root) = root else {
-                out.spurious += 1;
+            let k = self.zeros.partition_point(|z| z.re * scale > certified);
+            let stop = self.refine_prefix(dde, k, opts, out);
+            if certified == f64::NEG_INFINITY {
+                // every candidate was available to the refinement, as on the dense route
+                return true;
+            }
+            // The dense route refines candidates in order of real part until `roots` roots
+            // are kept (at candidate `q`), then stops at the first one with
+            // `Re < min(0, leftmost kept)`. If every eigenvalue with real part
+            // `≥ T = min(0, leftmost kept, Re c_q)` is known, it refines exactly the
+            // candidates refined here: an unknown one (`Re < T`) would come after `c_q`
+            // and stop it.
+            let need = stop.filled.map(|f| stop.leftmost.min(0.0).min(f) * scale);
+            if let Some(t) = need
+                && t > certified
+            {
+                return true;
+            }
+            // the next line to certify: below T, or below the next known zero
+            let hi = match need {
+                Some(t) => t,
+                None if k < self.zeros.len() => self.zeros[k].re * scale,
+                None => {
+                    // nothing known beyond the certified region: find a zero
+                    if !self.find_zero(opts, &mut starts, deg, scale) {
+                        return false;
+                    }
+                    continue;
+                }
+            };
+            let mut verdict = None;
+            for width in [0.03, 0.1] {
+                let sigma = gap_midpoint(&self.known, hi, width * hi.abs().max(1.0));
+                // the cheap guard, until it is inconclusive once at this level
+                let cheap = if try_cheap {
+                    self.poly.count_right(sigma)
+                } else {
+                    None
+                };
+                try_cheap &= cheap.is_some();
+                let count = cheap.or_else(|| self.poly.count_right_sharp(sigma));
+                if let Some(c) = count {
+                    verdict = Some((sigma, c));
+                    break;
+                }
+            }
+            let Some((sigma, count)) = verdict else {
+                return false;
+            };
+            let mut have = self.known.iter().filter(|z| z.re > sigma).count();
+            if count < have {
+                return false;
+            }
+            // find the missing zeros right of the line
+            while have < count {
+                if !self.find_zero(opts, &mut starts, deg, scale) {
+                    return false;
+                }
+                have = self.known.iter().filter(|z| z.re > sigma).count();
+            }
+            if have > count {
+                return false;
+            }
+            certified = certified.min(sigma);
+        }
+    }
+
+    /// `refine_core` on the first `k` zeros found, with memoised Newton.
+    fn refine_prefix(
+        &mut self,
+        dde: &LinearDde,
+        k: usize,
+        opts: &Options,
+        out: &mut Spectrum,
+    ) -> Stop {
+        let cand = std::mem::take(&mut self.zeros);
+        let mut memo = std::mem::take(&mut self.memo);
+        let stop = refine_core(&cand[..k], opts, out, &mut |i| {
+            *memo[i].get_or_insert_with(|| {
+                self.newton_impl(dde, cand[i], opts.tol, opts.max_newton, true)
+            })
+        });
+        self.zeros = cand;
+        self.memo = memo;
+        stop
+    }
+
+    /// One more zero of `P_N` (Laguerre with implicit deflation from the next start), added
+    /// to `known` (with its conjugate) and, as `s = w/scale` with `Im ≥ 0`, to the sorted
+    /// `zeros`. `false` if none could be found, or if it lies (nearly) on a known one or on
+    /// the real axis without being real.
+    fn find_zero(&mut self, opts: &Options, starts: &mut Starts, deg: usize, scale: f64) -> bool {
+        loop {
+            if self.known.len() >= deg {
+                return false;
+            }
+            let (n_guess, n_prev) = (opts.guesses.len(), self.prev_zeros.len());
+            let i = starts.next;
+            starts.next += 1;
+            let (w0, last_resort) = if i < n_guess {
+                (opts.guesses[i] * scale, false)
+            } else if i < n_guess + n_prev {
+                (self.prev_zeros[i - n_guess] * scale, false)
+            } else {
+                (Complex64::new(0.0, 0.0), true)
+            };
+            // a start on a known zero would sit on a pole of the deflated function
+            let w0 = if self
+                .known
+                .iter()
+                .any(|z| (z - w0).norm_sqr() <= 1e-16 * w0.norm_sqr().max(1.0))
+            {
+                w0 + Complex64::new(1e-3, 1e-3) * w0.norm().max(1.0)
+            } else {
+                w0
+            };
+            let z = if last_resort {
+                None
+            } else {
+                self.poly.newton_deflated(&self.known, w0, 8)
+            };
+            let Some(z) = z.or_else(|| self.poly.laguerre(&self.known, w0, 60)) else {
+                if last_resort {
+                    return false;
+                }
                 continue;
             };
-            let dup_tol = 1e-6 * root.value.norm().max(1.0);
-            if out
-                .roots
-                .iter()
-                .any(|r| (r.value - root.value).norm() <= dup_tol)
+            let z = if z.im.abs() <= 1e-9 * z.norm() {
+                Complex64::new(z.re, 0.0)
+            } else {
+                z
+            };
+            // a (nearly) multiple zero, or a pair (nearly) on the real axis, is ambiguous:
+            // the dense solve may return it as one complex candidate or as two real ones
+            let tol = NEAR_MULTIPLE * z.norm_sqr().sqrt().max(1.0);
+            if (z.im != 0.0 && 2.0 * z.im.abs() <= tol)
+                || self.known.iter().any(|y| (z - y).norm_sqr() <= tol * tol)
             {
-                out.spurious += 1;
-                continue;
+                return false;
             }
-            leftmost_kept = leftmost_kept.min(root.value.re);
-            out.roots.push(root);
+            self.known.push(z);
+            if z.im != 0.0 {
+                self.known.push(z.conj());
+            }
+            let s = Complex64::new(z.re, z.im.abs()) / scale;
+            let pos = self.zeros.partition_point(|c| c.re >= s.re);
+            self.zeros.insert(pos, s);
+            self.memo.insert(pos, None);
+            return true;
         }
-        out.roots.sort_by(|a, b| {
-            b.value
-                .re
-                .total_cmp(&a.value.re)
-                .then(a.value.im.total_cmp(&b.value.im))
-        });
-        let n_pos = out.roots.iter().filter(|r| r.value.re > 0.0).count();
-        out.roots.truncate(opts.roots.max(n_pos));
-        out.n_unstable = out
+    }
+}
+
+/// Zeros closer than `NEAR_MULTIPLE · max(1, |w|)` make the fast route give up (a multiple
+/// zero is resolved only to about `√ε`).
+const NEAR_MULTIPLE: f64 = 1e-6;
+
+/// No two zeros (with multiplicity, conjugates included) within `NEAR_MULTIPLE · max(1, |z|)`
+/// of each other: a zero found twice (instead of a missing one) or a multiple zero would be.
+fn distinct(known: &[Complex64]) -> bool {
+    known.iter().enumerate().all(|(i, z)| {
+        let tol = NEAR_MULTIPLE * z.norm_sqr().sqrt().max(1.0);
+        known[i + 1..]
+            .iter()
+            .all(|y| (z - y).norm_sqr() > tol * tol)
+    })
+}
+
+/// Position in the list of Laguerre starts (guesses, previous level's zeros, then 0).
+#[derive(Default)]
+struct Starts {
+    next: usize,
+}
+
+/// A line `Re w = σ` in `[hi − width, hi)` as far as possible from the known zeros (the
+/// midpoint of the widest gap between their real parts), so that the count is well
+/// conditioned.
+fn gap_midpoint(known: &[Complex64], hi: f64, width: f64) -> f64 {
+    let lo = hi - width;
+    let (mut best, mut best_gap) = (hi - 0.5 * width, -1.0);
+    // the gaps are between consecutive points of {lo, hi} ∪ {Re z ∈ (lo, hi)}
+    let mut upper = hi;
+    loop {
+        let next = known
+            .iter()
+            .map(|z| z.re)
+            .filter(|&r| r > lo && r < upper)
+            .fold(lo, f64::max);
+        if upper - next > best_gap {
+            best_gap = upper - next;
+            best = 0.5 * (upper + next);
+        }
+        if next <= lo {
+            return best;
+        }
+        upper = next;
+    }
+}
+
+/// Largest `N` for which the fast route is tried. The Routh array loses accuracy as the
+/// degree grows: on random LuGre-like DDEs the route certifies every level up to `N = 24`,
+/// 298 / 300 at 28, 28 % at 32 and none at 36 (`docs/perf/stability.md`); above, a failed
+/// attempt would mostly add its cost to the dense solve.
+const FAST_MAX_NODES: usize = 28;
+
+/// Where [`refine_core`] stopped.
+struct Stop {
+    /// Smallest real part of the kept roots (`+∞` if none).
+    leftmost: f64,
+    /// Real part of the candidate whose root was the `roots`-th kept (`None`: fewer kept).
+    filled: Option<f64>,
+}
+
+/// Refine candidates (`Im ≥ 0`, real part descending) in order into `out.roots` (unsorted,
+/// untruncated): `root_of(k)` is the Newton limit of candidate `k`. A candidate is kept if
+/// Newton converged with a small residual and it is not a root already kept; refinement stops
+/// once `roots` roots are kept and the next candidate lies left of both the imaginary axis and
+/// every kept root.
+fn refine_core(
+    cand: &[Complex64],
+    opts: &Options,
+    out: &mut Spectrum,
+    root_of: &mut dyn FnMut(usize) -> Option<Root>,
+) -> Stop {
+    out.roots.clear();
+    out.spurious = 0;
+    let mut leftmost_kept = f64::INFINITY;
+    let mut filled = None;
+    for (k, c) in cand.iter().enumerate() {
+        if out.roots.len() >= opts.roots && c.re < 0.0 && c.re < leftmost_kept {
+            return Stop {
+                leftmost: leftmost_kept,
+                filled,
+            };
+        }
+        let root = root_of(k).filter(|r| r.residual <= opts.residual_tol);
+        let Some(root) = root else {
+            out.spurious += 1;
+            continue;
+        };
+        let dup_tol = 1e-6 * root.value.norm().max(1.0);
+        if out
             .roots
             .iter()
-            .filter(|r| r.value.re > 0.0)
-            .map(|r| if r.value.im == 0.0 { 1 } else { 2 })
-            .sum();
-        out.residual = out.roots.iter().fold(0.0, |m, r| m.max(r.residual));
+            .any(|r| (r.value - root.value).norm() <= dup_tol)
+        {
+            out.spurious += 1;
+            continue;
+        }
+        leftmost_kept = leftmost_kept.min(root.value.re);
+        out.roots.push(root);
+        if out.roots.len() == opts.roots {
+            filled = Some(c.re);
+        }
     }
+    Stop {
+        leftmost: leftmost_kept,
+        filled,
+    }
+}
+
+/// Sort and truncate the refined roots, count the unstable ones.
+fn finish(opts: &Options, out: &mut Spectrum) {
+    out.roots.sort_by(|a, b| {
+        b.value
+            .re
+            .total_cmp(&a.value.re)
+            .then(a.value.im.total_cmp(&b.value.im))
+    });
+    let n_pos = out.roots.iter().filter(|r| r.value.re > 0.0).count();
+    out.roots.truncate(opts.roots.max(n_pos));
+    out.n_unstable = out
+        .roots
+        .iter()
+        .filter(|r| r.value.re > 0.0)
+        .map(|r| if r.value.im == 0.0 { 1 } else { 2 })
+        .sum();
+    out.residual = out.roots.iter().fold(0.0, |m, r| m.max(r.residual));
 }
 
 fn same_roots(a: &[Root], b: &Spectrum, n_unstable_a: usize, tol: f64) -> bool {
@@ -515,29 +940,25 @@ pub fn rightmost_roots_with(
 ) -> Result<(), StabilityError> {
     opts.validate()?;
     out.solves = 0;
+    out.dense_solves = 0;
     out.status = Status::Ok;
+    ws.prev_zeros.clear();
     if dde.terms().is_empty() {
         ws.eigenvalues(dde, 1, opts.discretisation, opts.eigensolver)?;
         out.solves = 1;
+        out.dense_solves = 1;
         out.nodes = 0;
         ws.refine(dde, opts, out);
         return Ok(());
     }
     if let Some(n) = opts.nodes {
-        ws.eigenvalues(dde, n, opts.discretisation, opts.eigensolver)?;
-        out.solves = 1;
-        out.nodes = n;
-        ws.refine(dde, opts, out);
-        return Ok(());
+        return ws.evaluate(dde, n, opts, out);
     }
     let mut n = opts.min_nodes;
     let mut prev_unstable = 0;
     ws.prev.clear();
     loop {
-        ws.eigenvalues(dde, n, opts.discretisation, opts.eigensolver)?;
-        out.solves += 1;
-        out.nodes = n;
-        ws.refine(dde, opts, out);
+        ws.evaluate(dde, n, opts, out)?;
         let tau = dde.tau_max();
         let resolved = |r: &Root| r.value.norm() * tau <= opts.resolution * n as f64;
         // neither test counts before as many roots as requested were found: a coarse
