@@ -286,3 +286,21 @@ fn bad_usage_exits_2() {
         assert!(stdout(&o).contains("Usage"));
     }
 }
+
+/// A reader that stops early (`stickslip plan CONFIG | head -1`) is not an error: the binary
+/// exits 0 quietly instead of panicking on the broken pipe.
+#[test]
+fn closed_stdout_is_a_quiet_exit() {
+    let cfg = root().join("configs/fig5.toml");
+    let mut child = std::process::Command::new(BIN)
+        .args(["plan", cfg.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take()); // the reader goes away before the first line
+    let o = child.wait_with_output().unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!e.contains("panicked"), "{e}");
+    assert_eq!(o.status.code(), Some(0), "{e}");
+}

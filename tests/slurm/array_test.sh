@@ -33,7 +33,9 @@ echo "== 4-task array"
 J=$(sbatch --parsable --array=0-3 -o "$WORK/log_%a.txt" \
       --export=ALL,STICKSLIP="$BIN" "$top/scripts/slurm/sweep-array.sbatch" "$CONFIG" "$WORK/sharded" 4)
 # kill task 2 mid-run: as soon as it has committed some but not all of its part files
-task2_partial() { "$BIN" inspect "$WORK/sharded" 2>/dev/null | grep -Eq "^  2/4 .*partial"; }
+# (the output is captured first: with pipefail, `inspect | grep -q` fails whenever grep quits
+# before inspect has written everything)
+task2_partial() { local s; s="$("$BIN" inspect "$WORK/sharded" 2>/dev/null)" || return 1; grep -Eq "^  2/4 .*partial" <<<"$s"; }
 for _ in $(seq 1 1800); do
   task2_partial && break
   sleep 0.1

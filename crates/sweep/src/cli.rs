@@ -7,6 +7,22 @@ use crate::run::{Progress, RunError, RunOptions};
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 
+/// `println!` that treats a closed stdout (`stickslip status DIR | head`) as the end of the
+/// output: exit 0 quietly, as `head` intends, instead of panicking. Other write errors are
+/// reported on stderr and exit 2.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        if let Err(e) = writeln!(std::io::stdout().lock(), $($arg)*) {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                std::process::exit(0);
+            }
+            eprintln!("stickslip: error: cannot write to stdout: {e}");
+            std::process::exit(2);
+        }
+    }};
+}
+
 /// Parameter sweeps of the LuGre friction oscillator with delayed feedback.
 ///
 /// Exit codes: 0 every job ok; 1 some jobs failed (their rows say why); 2 bad config or usage,
@@ -254,42 +270,42 @@ fn fmt_values(v: &crate::grid::Values) -> String {
 
 fn print_plan(plan: &Plan) {
     let g = &plan.grid;
-    println!("config:   {}", plan.path.display());
+    out!("config:   {}", plan.path.display());
     if let Some(d) = &plan.description {
-        println!("about:    {d}");
+        out!("about:    {d}");
     }
-    println!("kind:     {}", plan.task.kind());
-    println!("hash:     {}", plan.hash);
+    out!("kind:     {}", plan.task.kind());
+    out!("hash:     {}", plan.hash);
     let varied: Vec<_> = g.varied().collect();
     let fixed: Vec<String> = model::PARAM_NAMES
         .iter()
         .filter(|n| !varied.contains(n))
         .map(|n| format!("{n} = {}", g.base.get(n).unwrap_or(f64::NAN)))
         .collect();
-    println!("fixed:    {}", fixed.join(", "));
-    println!("axes (slowest first; job id = mixed-radix index, last axis fastest):");
+    out!("fixed:    {}", fixed.join(", "));
+    out!("axes (slowest first; job id = mixed-radix index, last axis fastest):");
     if g.dims.is_empty() {
-        println!("  (none: one job)");
+        out!("  (none: one job)");
     }
     for d in &g.dims {
         if d.axes.len() == 1 {
-            println!("  {:<8} {}", d.axes[0].0, fmt_values(&d.axes[0].1));
+            out!("  {:<8} {}", d.axes[0].0, fmt_values(&d.axes[0].1));
         } else {
-            println!("  zip of {} ({} points):", d.axes.len(), d.len);
+            out!("  zip of {} ({} points):", d.axes.len(), d.len);
             for (n, v) in &d.axes {
-                println!("    {n:<8} {}", fmt_values(v));
+                out!("    {n:<8} {}", fmt_values(v));
             }
         }
     }
     if let crate::kinds::Task::Continuation(c) = &plan.task {
-        println!(
+        out!(
             "continued: {} {} (up, then down)",
             c.param,
             fmt_values(&c.values)
         );
     }
-    println!("jobs:     {}", g.total);
-    println!("per job:  {}", plan.task.cost_per_job());
+    out!("jobs:     {}", g.total);
+    out!("per job:  {}", plan.task.cost_per_job());
     let rows = match &plan.task {
         crate::kinds::Task::Continuation(c) => format!("{} rows", g.total * 2 * c.values.len()),
         crate::kinds::Task::HopfCurve(_)
@@ -299,41 +315,41 @@ fn print_plan(plan: &Plan) {
         }
         _ => format!("{} rows", g.total),
     };
-    println!("output:   {rows}");
+    out!("output:   {rows}");
     if let crate::kinds::Task::Simulate(s) = &plan.task
         && let Some(h) = s.output_interval
     {
         let per = (s.t_end / h).floor() as u64 + 1;
-        println!(
+        out!(
             "          time series: ~{per} samples per job, ~{} in all",
             per * g.total
         );
     }
-    println!();
+    out!();
 }
 
 /// The commands that finish exactly the incomplete shards `todo` of `n`: a SLURM array over
 /// their indices (scripts/slurm/sweep-array.sbatch, one shard per task), or one run each.
 fn print_resubmit(config: &str, dir: &Path, n: u64, todo: &[u64]) {
     let list: Vec<String> = todo.iter().map(u64::to_string).collect();
-    println!(
+    out!(
         "  {} of {n} shards incomplete; resubmit exactly those:",
         todo.len()
     );
-    println!(
+    out!(
         "    sbatch --array={} scripts/slurm/sweep-array.sbatch {config} {} {n}",
         list.join(","),
         dir.display()
     );
-    println!("  or run them here (--resume keeps every complete part):");
+    out!("  or run them here (--resume keeps every complete part):");
     for i in todo.iter().take(3) {
-        println!(
+        out!(
             "    stickslip run {config} --out {} --resume --shard {i}/{n}",
             dir.display()
         );
     }
     if todo.len() > 3 {
-        println!("    … ({} more)", todo.len() - 3);
+        out!("    … ({} more)", todo.len() - 3);
     }
 }
 
@@ -345,30 +361,30 @@ fn inspect(dir: &Path, show_config: bool, require_complete: bool) -> Result<u8, 
         )));
     }
     let scan = dataset::scan(dir)?;
-    println!("dataset:  {}", dir.display());
+    out!("dataset:  {}", dir.display());
     let Some(first) = scan.parts.first() else {
-        println!("no complete part files");
+        out!("no complete part files");
         for (p, why) in &scan.invalid {
-            println!("invalid:  {} ({why})", p.display());
+            out!("invalid:  {} ({why})", p.display());
         }
         for t in &scan.temps {
-            println!("unfinished (ignored): {}", t.display());
+            out!("unfinished (ignored): {}", t.display());
         }
         return Ok(if require_complete { 1 } else { 0 });
     };
     let m = |k: &str| first.meta.get(k).cloned().unwrap_or_else(|| "?".into());
-    println!("kind:     {}", m(keys::KIND));
-    println!(
+    out!("kind:     {}", m(keys::KIND));
+    out!(
         "config:   {} (hash {})",
         m(keys::CONFIG_FILE),
         m(keys::CONFIG_HASH)
     );
-    println!("version:  stickslip {}", m(keys::VERSION));
+    out!("version:  stickslip {}", m(keys::VERSION));
     let mut hashes: Vec<&str> = scan.parts.iter().map(|p| p.hash.as_str()).collect();
     hashes.sort();
     hashes.dedup();
     if hashes.len() > 1 {
-        println!(
+        out!(
             "WARNING:  parts from {} different configs: {hashes:?}",
             hashes.len()
         );
@@ -378,18 +394,18 @@ fn inspect(dir: &Path, show_config: bool, require_complete: bool) -> Result<u8, 
     let total = first.total_jobs;
     let covered = dataset::union(scan.parts.iter().map(|p| (p.start, p.end)));
     let have = dataset::overlap((0, total), &covered);
-    println!("parts:    {} ({} rows)", scan.parts.len(), rows);
-    println!(
+    out!("parts:    {} ({} rows)", scan.parts.len(), rows);
+    out!(
         "jobs:     {have} of {total} present ({failed} with failures){}",
         if have == total { ", complete" } else { "" }
     );
     let counts = dataset::status_counts(&scan.parts)?;
     let counts: Vec<String> = counts.iter().map(|(k, v)| format!("{k} {v}")).collect();
-    println!("status:   {}", counts.join(", "));
+    out!("status:   {}", counts.join(", "));
     let schema = dataset::arrow_schema(&first.path)?;
-    println!("schema:");
+    out!("schema:");
     for f in schema.fields() {
-        println!(
+        out!(
             "  {:<16} {}{}",
             f.name(),
             f.data_type(),
@@ -398,14 +414,14 @@ fn inspect(dir: &Path, show_config: bool, require_complete: bool) -> Result<u8, 
     }
     if !scan.series.is_empty() {
         let n: u64 = scan.series.iter().map(|p| p.rows).sum();
-        println!(
+        out!(
             "timeseries/: {} parts, {n} samples (job_id, tau, x, u, z)",
             scan.series.len()
         );
     }
     if !scan.segments.is_empty() {
         let n: u64 = scan.segments.iter().map(|p| p.rows).sum();
-        println!(
+        out!(
             "segments/: {} parts, {n} segment summaries",
             scan.segments.len()
         );
@@ -415,7 +431,7 @@ fn inspect(dir: &Path, show_config: bool, require_complete: bool) -> Result<u8, 
     counts.sort();
     counts.dedup();
     for n in counts {
-        println!("shards of {n}:");
+        out!("shards of {n}:");
         let mut incomplete = Vec::new();
         for i in 0..n {
             let r = shard_range(total, i, n);
@@ -427,7 +443,7 @@ fn inspect(dir: &Path, show_config: bool, require_complete: bool) -> Result<u8, 
             } else {
                 "partial"
             };
-            println!(
+            out!(
                 "  {i}/{n}  jobs {}..{}  {state} ({got}/{})",
                 r.0,
                 r.1,
@@ -448,20 +464,20 @@ fn inspect(dir: &Path, show_config: bool, require_complete: bool) -> Result<u8, 
             .take(10)
             .map(|(a, b)| format!("{a}..{b}"))
             .collect();
-        println!(
+        out!(
             "missing job ranges: {}{}",
             shown.join(", "),
             if gaps.len() > 10 { ", …" } else { "" }
         );
     }
     for (p, why) in &scan.invalid {
-        println!("invalid:  {} ({why})", p.display());
+        out!("invalid:  {} ({why})", p.display());
     }
     for t in &scan.temps {
-        println!("unfinished (ignored; removed by --resume): {}", t.display());
+        out!("unfinished (ignored; removed by --resume): {}", t.display());
     }
     if show_config {
-        println!("--- config ---\n{}", m(keys::CONFIG));
+        out!("--- config ---\n{}", m(keys::CONFIG));
     }
     Ok(if require_complete && have < total {
         1
