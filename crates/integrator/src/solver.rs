@@ -740,12 +740,11 @@ impl<S: DelaySystem> Integrator<S> {
     /// `fac = err^(⅛ − 0.2β) / facold^β / 0.9 ∈ [1/6, 3]`, β = 0.04); on
     /// acceptance `f(t + h, y1)` is `k[12]`, the three extra stages of `contd8` are evaluated
     /// and the dense coefficients set (12 + 3 evaluations per accepted step, 11 per rejected).
-    fn dop853_step(&mut self, h: f64) -> Trial {
-        let d = self.d;
-        let t = self.t;
-        self.k[..d].copy_from_slice(&self.f);
-        // stages 2..12 (their inputs into ytmp: Y12 is kept for the stiffness test)
-        for s in 1..12 {
+    /// DOP853 stages `stages` (0-based, explicit in the earlier ones): stage input
+    /// `y + h Σ_j a_sj k_j` into `ytmp`, its RHS into `k[s]`.
+    fn dop853_stages(&mut self, h: f64, stages: std::ops::Range<usize>) {
+        let (d, t) = (self.d, self.t);
+        for s in stages {
             let row = D8_A[s - 1];
             for i in 0..d {
                 let mut acc = 0.0;
@@ -756,6 +755,14 @@ impl<S: DelaySystem> Integrator<S> {
             }
             self.eval_rhs(t + D8_C[s] * h, Vec2::TmpToK(s));
         }
+    }
+
+    fn dop853_step(&mut self, h: f64) -> Trial {
+        let d = self.d;
+        let t = self.t;
+        self.k[..d].copy_from_slice(&self.f);
+        // stages 2..12 (their inputs into ytmp: Y12 is kept for the stiffness test)
+        self.dop853_stages(h, 1..12);
         let (mut e5, mut e3) = (0.0, 0.0);
         for i in 0..d {
             let mut acc = 0.0;
@@ -806,17 +813,7 @@ impl<S: DelaySystem> Integrator<S> {
         if self.opts.method == Method::Auto8 {
             self.stiffness_test(h, 12, 6.1);
         }
-        for s in 13..16 {
-            let row = D8_A[s - 1];
-            for i in 0..d {
-                let mut acc = 0.0;
-                for &(j, a) in row {
-                    acc += a * self.k[j * d + i];
-                }
-                self.ytmp[i] = self.y[i] + h * acc;
-            }
-            self.eval_rhs(t + D8_C[s] * h, Vec2::TmpToK(s));
-        }
+        self.dop853_stages(h, 13..16);
         for i in 0..d {
             let ydiff = self.y1[i] - self.y[i];
             let bspl = h * self.k[i] - ydiff;
