@@ -8,47 +8,16 @@
 //!
 //! Run: `cargo bench -p stability --bench rightmost`.
 
+#[path = "../tests/common.rs"]
+mod common;
+use common::paper_dde;
 use criterion::{Criterion, criterion_group, criterion_main};
-use dde::{LinearDde, Matrix};
 use stability::{
     Discretisation, Eigensolver, Options, Spectrum, Workspace, dense_eigenvalues, generator_matrix,
     rightmost_roots_with,
 };
 use std::hint::black_box;
 use std::time::Instant;
-
-/// The LuGre linear DDE at the paper's parameters with gain `kc1` and delay `t1`.
-fn paper_dde(kc1: f64, t1: f64) -> LinearDde {
-    let (mu_s, mu_k, vs, xi, n0, sigma0, sigma1, sigma2, vb): (
-        f64,
-        f64,
-        f64,
-        f64,
-        f64,
-        f64,
-        f64,
-        f64,
-        f64,
-    ) = (0.3, 0.1, 0.1, 0.05, 1.0, 100.0, 10.0, 0.0, 0.18);
-    let e = (-(vb / vs) * (vb / vs)).exp();
-    let g = mu_k + (mu_s - mu_k) * e;
-    let dg = -2.0 * vb / (vs * vs) * (mu_s - mu_k) * e;
-    let b0 = g + sigma2 * vb;
-    let a0 = sigma0 * vb / g;
-    let c = vb * dg / g;
-    let l = Matrix::from_rows(&[
-        &[0.0, 1.0, 0.0],
-        &[
-            -1.0 - kc1 * b0,
-            -2.0 * xi - n0 * (sigma1 * c + sigma2),
-            n0 * (sigma0 - sigma1 * a0),
-        ],
-        &[0.0, -c, -a0],
-    ]);
-    let mut r = Matrix::zeros(3);
-    r.set(1, 0, kc1 * b0);
-    LinearDde::new(l, vec![(t1, r)]).expect("finite matrices")
-}
 
 fn bench(c: &mut Criterion) {
     let mut ws = Workspace::new();

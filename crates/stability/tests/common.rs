@@ -82,3 +82,39 @@ pub fn lambert_roots(b: f64, tau: f64, kmax: i32) -> Vec<Complex64> {
     out.sort_by(|a, b| b.re.total_cmp(&a.re));
     out
 }
+
+/// A LuGre-like DDE from 11 numbers: `A_0` row-major (9), then the delayed column of `x`
+/// (rows u and z); only `x` (component 0) is delayed, as in the LuGre linearisation.
+pub fn lugre_like(a: &[f64], tau: f64) -> LinearDde {
+    let a0 = Matrix::from_row_major(3, &a[..9]).unwrap();
+    let mut a1 = Matrix::zeros(3);
+    a1.set(1, 0, a[9]);
+    a1.set(2, 0, a[10]);
+    LinearDde::new(a0, vec![(tau, a1)]).unwrap()
+}
+
+/// The LuGre linearisation (corrected eq. 8) at the paper's parameters (μs 0.3, μk 0.1,
+/// vs 0.1, ξ 0.05, n0 1, σ0 100, σ1 10, σ2 0, vb 0.18) with gain `kc1` and delay `t1`,
+/// written out by hand: `stability` must not depend on `model`.
+pub fn paper_dde(kc1: f64, t1: f64) -> LinearDde {
+    let (mu_s, mu_k, vs, xi, n0, sigma0, sigma1, vb) = (
+        0.3f64, 0.1f64, 0.1f64, 0.05f64, 1.0f64, 100.0f64, 10.0f64, 0.18f64,
+    );
+    let e = (-(vb / vs) * (vb / vs)).exp();
+    let g = mu_k + (mu_s - mu_k) * e;
+    let dg = -2.0 * vb / (vs * vs) * (mu_s - mu_k) * e;
+    let a0 = sigma0 * vb / g;
+    let c = vb * dg / g;
+    let l = Matrix::from_rows(&[
+        &[0.0, 1.0, 0.0],
+        &[
+            -1.0 - kc1 * g,
+            -2.0 * xi - n0 * sigma1 * c,
+            n0 * (sigma0 - sigma1 * a0),
+        ],
+        &[0.0, -c, -a0],
+    ]);
+    let mut r = Matrix::zeros(3);
+    r.set(1, 0, kc1 * g);
+    LinearDde::new(l, vec![(t1, r)]).unwrap()
+}

@@ -2,7 +2,7 @@
 //! convergence in N, and the spurious-root trap.
 
 mod common;
-use common::{lambert_roots, scalar};
+use common::{lambert_roots, lugre_like, paper_dde, scalar};
 use dde::{Complex64, LinearDde, Matrix, complex_det};
 use faer::Mat;
 use proptest::prelude::*;
@@ -82,15 +82,6 @@ fn z_block(n: usize, tau: f64) -> Mat<f64> {
     let dde = LinearDde::new(Matrix::zeros(1), vec![(tau, Matrix::from_rows(&[&[1.0]]))]).unwrap();
     let g = generator_matrix(&dde, n, Discretisation::Full);
     Mat::from_fn(n, n, |i, j| g[(i + 1, j + 1)])
-}
-
-fn lugre_like(a: &[f64], tau: f64) -> LinearDde {
-    // only x (component 0) delayed, as in the LuGre linearisation
-    let a0 = Matrix::from_row_major(3, &a[..9]).unwrap();
-    let mut a1 = Matrix::zeros(3);
-    a1.set(1, 0, a[9]);
-    a1.set(2, 0, a[10]);
-    LinearDde::new(a0, vec![(tau, a1)]).unwrap()
 }
 
 proptest! {
@@ -205,39 +196,11 @@ fn spurious_root_trap_reports_nothing_right_of_minus_one() {
 
 /// A coarse first resolution may resolve only the rightmost root; it must not be accepted as
 /// "settled" with fewer roots than requested. LuGre linearisation at the paper's parameters
-/// (kc1 = 2, t1 = 0.75, written out as in the bench): at N = 4 only the first of the two
+/// (kc1 = 2, t1 = 0.75, `common::paper_dde`): at N = 4 only the first of the two
 /// rightmost roots (the second is −7.41) is in reach.
 #[test]
 fn coarse_start_still_reports_the_requested_number_of_roots() {
-    let (mu_s, mu_k, vs, xi, n0, sigma0, sigma1, vb, kc1): (
-        f64,
-        f64,
-        f64,
-        f64,
-        f64,
-        f64,
-        f64,
-        f64,
-        f64,
-    ) = (0.3, 0.1, 0.1, 0.05, 1.0, 100.0, 10.0, 0.18, 2.0);
-    let e = (-(vb / vs) * (vb / vs)).exp();
-    let g = mu_k + (mu_s - mu_k) * e;
-    let dg = -2.0 * vb / (vs * vs) * (mu_s - mu_k) * e;
-    let (a0, c) = (sigma0 * vb / g, vb * dg / g);
-    let l = [
-        0.0,
-        1.0,
-        0.0,
-        -1.0 - kc1 * g,
-        -2.0 * xi - n0 * sigma1 * c,
-        n0 * (sigma0 - sigma1 * a0),
-        0.0,
-        -c,
-        -a0,
-        kc1 * g,
-        0.0,
-    ];
-    let dde = lugre_like(&l, 0.75);
+    let dde = paper_dde(2.0, 0.75);
     let reference = rightmost_roots(&dde, &Options::default()).unwrap();
     assert_eq!(reference.roots.len(), 2);
     for min_nodes in 2..=8 {

@@ -2,17 +2,10 @@
 //! generators, and the spectra both give after Newton refinement.
 
 mod common;
-use dde::{Complex64, LinearDde, Matrix};
+use common::lugre_like;
+use dde::Complex64;
 use proptest::prelude::*;
 use stability::{Discretisation, Eigensolver, Options, dense_eigenvalues, rightmost_roots};
-
-fn lugre_like(a: &[f64], tau: f64) -> LinearDde {
-    let a0 = Matrix::from_row_major(3, &a[..9]).unwrap();
-    let mut a1 = Matrix::zeros(3);
-    a1.set(1, 0, a[9]);
-    a1.set(2, 0, a[10]);
-    LinearDde::new(a0, vec![(tau, a1)]).unwrap()
-}
 
 proptest! {
     /// Same refined rightmost roots whichever dense solver produced the candidates.

@@ -3,6 +3,7 @@
 //! random DDEs with one delayed component; and the fallbacks.
 
 mod common;
+use common::paper_dde;
 use dde::{LinearDde, Matrix};
 use proptest::prelude::*;
 use stability::{Options, Spectrum, rightmost_roots};
@@ -99,31 +100,8 @@ proptest! {
     }
 }
 
-/// The LuGre linearisation at the paper's parameters (as in the bench): both default
-/// evaluations run without a dense eigenvalue solve (issue 3's common path).
-fn paper_dde(kc1: f64, t1: f64) -> LinearDde {
-    let (mu_s, mu_k, vs, xi, n0, sigma0, sigma1, vb) = (
-        0.3f64, 0.1f64, 0.1f64, 0.05f64, 1.0f64, 100.0f64, 10.0f64, 0.18f64,
-    );
-    let e = (-(vb / vs) * (vb / vs)).exp();
-    let g = mu_k + (mu_s - mu_k) * e;
-    let dg = -2.0 * vb / (vs * vs) * (mu_s - mu_k) * e;
-    let a0 = sigma0 * vb / g;
-    let c = vb * dg / g;
-    let l = Matrix::from_rows(&[
-        &[0.0, 1.0, 0.0],
-        &[
-            -1.0 - kc1 * g,
-            -2.0 * xi - n0 * sigma1 * c,
-            n0 * (sigma0 - sigma1 * a0),
-        ],
-        &[0.0, -c, -a0],
-    ]);
-    let mut r = Matrix::zeros(3);
-    r.set(1, 0, kc1 * g);
-    LinearDde::new(l, vec![(t1, r)]).unwrap()
-}
-
+/// The LuGre linearisation at the paper's parameters: both default evaluations run without a
+/// dense eigenvalue solve (issue 3's common path).
 #[test]
 fn r3_paper_points_need_no_dense_solve() {
     for t1 in [0.75, 4.0] {
