@@ -13,6 +13,11 @@
 //!   three more evaluations per step) as the history; [`Method::Auto8`] — DOP853 switching to
 //!   Rodas4 like `Auto`. Fewer steps at tight tolerances where the explicit method is
 //!   accuracy-limited, no gain where it is stability-limited (docs/perf/integrator.md).
+//! * [`Method::Radau`] — Radau IIA collocation with 5 stages (order 9, stage order 5,
+//!   L-stable, stiffly accurate; Hairer's `radau`): simplified Newton with the analytic
+//!   Jacobian, split by the real block diagonalisation of `A⁻¹` into one real and two complex
+//!   `d × d` systems; the degree-5 collocation polynomial is the history. The cheapest of the
+//!   methods for errors ≲ 1e-8 over long runs, stiff or not (docs/perf/integrator.md).
 //!
 //! Steps are limited to the smallest delay, so stages never reach into the unknown part of
 //! the solution; the history is a ring buffer over `[t − τmax, t]`; the derivative jumps at
@@ -38,6 +43,7 @@
 
 mod history;
 mod linalg;
+mod radau;
 mod solver;
 mod tableau;
 

@@ -1,4 +1,4 @@
-//! The time stepper: Dormand–Prince 5(4), DOP853 and Rodas4 for
+//! The time stepper: Dormand–Prince 5(4), DOP853, Rodas4 and Radau IIA (5 stages) for
 //! `x' = f(t, x(t), x(t − τ_1), …)`.
 //!
 //! * Delayed arguments come from the dense [`History`](crate::history); the step size is
@@ -20,6 +20,10 @@
 //!   Rodas4 switches back when `h ρ(J) < 2` on 20 consecutive steps (ρ by power iteration).
 //!   [`Method::Auto8`] does the same with DOP853 (`h ρ̂ > 6.1` from `k13 − k12`, back at
 //!   `h ρ(J) < 4`).
+//! * Radau IIA (`radau_step`): collocation at the Radau nodes, simplified Newton from the
+//!   extrapolated previous collocation polynomial, Hairer's filtered error estimate of order
+//!   `s` and predictive control; its delayed arguments lie in the computed solution too
+//!   (`h ≤ τ_min`), so the stage equations couple only through `x(t)`.
 //! * Rodas4 uses the analytic Jacobian `∂f/∂x(t)` of [`DelaySystem::jacobians`]; delayed terms
 //!   are explicit through the history, and `∂f/∂t = Σ_k ∂f/∂x(t−τ_k) · x'(t−τ_k)` (plus a
 //!   difference quotient in `t` when [`Options::explicit_time`] is set).
@@ -29,6 +33,7 @@
 
 use crate::history::{History, InitialFunction, dense_value};
 use crate::linalg::{lu_factor, lu_solve};
+use crate::radau::RadauTableau;
 use crate::tableau::*;
 use dde::{DelaySystem, Status};
 
@@ -47,12 +52,23 @@ pub enum Method {
     Explicit8,
     /// DOP853 while it is not stiffness-limited, Rodas4 while it is.
     Auto8,
+    /// Radau IIA with 5 stages: implicit collocation of order 9 (stage order 5), L-stable
+    /// and stiffly accurate, simplified Newton on the analytic Jacobian; the collocation
+    /// polynomial (degree 5) is the history. Large steps at tight tolerances on stiff and
+    /// non-stiff runs alike (Hairer's `radau`, Hairer & Wanner §IV.8).
+    Radau,
 }
 
 impl Method {
     /// Whether this stepper (or one it may switch to) stores order-7 dense output.
     fn uses_dop853(self) -> bool {
         matches!(self, Method::Explicit8 | Method::Auto8)
+    }
+
+    /// Whether the history needs 8 coefficient vectors per step (DOP853's order-7 or the
+    /// Radau collocation polynomial of degree 5) instead of 5.
+    fn wide_history(self) -> bool {
+        self.uses_dop853() || self == Method::Radau
     }
 }
 
@@ -113,14 +129,21 @@ pub struct Stats {
     pub rosenbrock_steps: u64,
     /// Accepted DOP853 steps.
     pub explicit8_steps: u64,
+    /// Accepted Radau IIA steps.
+    pub radau_steps: u64,
     /// Switches between the two methods.
     pub switches: u64,
 }
 
 impl Stats {
     /// Which methods ran: `"explicit"` (Dormand–Prince), `"explicit8"` (DOP853),
-    /// `"rosenbrock"`, combinations joined by `+` (e.g. `"explicit+rosenbrock"`), or `"none"`.
+    /// `"rosenbrock"`, `"radau"`, combinations joined by `+` (e.g. `"explicit+rosenbrock"`), or
+    /// `"none"`.
     pub fn methods_used(&self) -> &'static str {
+        if self.radau_steps > 0 {
+            // Radau never switches
+            return "radau";
+        }
         match (
             self.explicit_steps > 0,
             self.explicit8_steps > 0,
@@ -269,7 +292,50 @@ pub struct Integrator<S: DelaySystem> {
     lu: Vec<f64>,
     piv: Vec<usize>,
     dfdt: Vec<f64>,
+    /// Radau IIA state (only with [`Method::Radau`]).
+    radau: Option<Box<RadauState>>,
 }
+
+/// Tableau, iteration matrices and controller memory of the Radau IIA stepper.
+struct RadauState {
+    tab: RadauTableau,
+    /// Stage increments `z_i = Y_i − y` (`s d`), kept as the next step's starting values.
+    z: Vec<f64>,
+    /// Newton increment / residual (`s d`).
+    dz: Vec<f64>,
+    /// `F − (A⁻¹ ⊗ I) z / h` and its transform / the transformed increment `ΔW` (`s d`).
+    rp: Vec<f64>,
+    w: Vec<f64>,
+    /// LU of `γ̂/h I − J` (also the error filter) and its pivots.
+    lu_r: Vec<f64>,
+    piv_r: Vec<usize>,
+    /// LUs of the real `2d × 2d` forms of `(α + iβ)/h I − J`, one per complex pair.
+    lu_c: Vec<f64>,
+    piv_c: Vec<usize>,
+    err: Vec<f64>,
+    /// The step size the two LUs are for (NaN: none).
+    lu_h: f64,
+    /// The Jacobian must be re-evaluated at the current point before the next trial.
+    need_jac: bool,
+    /// The Jacobian was evaluated at the current point (a rejection then needs only a new LU).
+    jac_current: bool,
+    /// Newton's `θ/(1 − θ)` memory (Hairer's `FACCON`).
+    faccon: f64,
+    /// Newton stopping bound in units of the tolerance.
+    fnewt: f64,
+    /// Steps above this made Newton fail recently (grows again after easy steps).
+    h_newton: f64,
+    /// Previous accepted step size (for the extrapolated starting values); 0: none.
+    h_prev: f64,
+    first: bool,
+    hacc: f64,
+    erracc: f64,
+}
+
+/// Radau IIA stages of [`Method::Radau`].
+const RADAU_STAGES: usize = 5;
+/// Newton iterations per trial step.
+const RADAU_MAXIT: usize = 7;
 
 impl<S: DelaySystem> Integrator<S> {
     /// Start at `t0` from the initial function `initial` (the state is `φ(t0)`).
@@ -279,11 +345,12 @@ impl<S: DelaySystem> Integrator<S> {
         initial.eval(t0, &mut y);
         let mode = match opts.method {
             Method::Rosenbrock => Method::Rosenbrock,
+            Method::Radau => Method::Radau,
             Method::Explicit8 | Method::Auto8 => Method::Explicit8,
             _ => Method::Explicit,
         };
         // coefficient vectors per step of the dense output / history
-        let w = if opts.method.uses_dop853() { 8 } else { 5 };
+        let w = if opts.method.wide_history() { 8 } else { 5 };
         let mut it = Self {
             d,
             delays: Vec::new(),
@@ -320,6 +387,7 @@ impl<S: DelaySystem> Integrator<S> {
             lu: vec![0.0; d * d],
             piv: vec![0; d],
             dfdt: vec![0.0; d],
+            radau: (opts.method == Method::Radau).then(|| Box::new(RadauState::new(d, &opts))),
             sys,
             opts,
         };
@@ -364,6 +432,10 @@ impl<S: DelaySystem> Integrator<S> {
         self.iasti = 0;
         self.nonsti = 0;
         self.ro_first = true;
+        if let Some(ra) = self.radau.as_mut() {
+            ra.need_jac = true;
+            ra.lu_h = f64::NAN;
+        }
         let t = self.t;
         self.add_discontinuity(t);
     }
@@ -581,6 +653,7 @@ impl<S: DelaySystem> Integrator<S> {
                 (Method::Rosenbrock, 3) => self.rosenbrock_step::<3>(h),
                 (Method::Rosenbrock, _) => self.rosenbrock_step::<0>(h),
                 (Method::Explicit8, _) => self.dop853_step(h),
+                (Method::Radau, _) => self.radau_step(h),
                 _ => self.dopri_step(h),
             };
             match trial {
@@ -607,6 +680,11 @@ impl<S: DelaySystem> Integrator<S> {
                         let t = self.t;
                         self.eval_rhs(t, Vec2::YtoF);
                         self.maybe_leave_rosenbrock();
+                    } else if self.mode == Method::Radau {
+                        self.stats.radau_steps += 1;
+                        // f at the new point (the error estimate of the next step needs it)
+                        let t = self.t;
+                        self.eval_rhs(t, Vec2::YtoF);
                     } else if self.mode == Method::Explicit8 {
                         self.stats.explicit8_steps += 1;
                         let d = self.d;
@@ -959,6 +1037,266 @@ impl<S: DelaySystem> Integrator<S> {
         }
     }
 
+    /// One Radau IIA trial step of size `h` from `(t, y)` (Hairer's `radau5` generalised to
+    /// `s` stages): simplified Newton on `(I − h A ⊗ J) Δz = −z + h (A ⊗ I) F(z)` from the
+    /// extrapolated previous collocation polynomial, at most [`RADAU_MAXIT`] iterations with
+    /// the convergence-rate test; error `(I − h γ0 J)^{−1} (γ0 h f0 + Σ e_j z_j)`, predictive
+    /// (Gustafsson) control with exponent `1/(s + 1)`; the Jacobian and the LU are kept while
+    /// Newton converges fast and `h` changes by less than 20 %. Same contract as
+    /// [`Self::rosenbrock_step`].
+    fn radau_step(&mut self, h: f64) -> Trial {
+        let mut ra = self
+            .radau
+            .take()
+            .expect("Radau state exists with Method::Radau");
+        let trial = self.radau_trial(&mut ra, h);
+        self.radau = Some(ra);
+        trial
+    }
+
+    fn radau_trial(&mut self, ra: &mut RadauState, h: f64) -> Trial {
+        let (d, t) = (self.d, self.t);
+        let s = ra.tab.s;
+        let n = s * d;
+        if ra.need_jac {
+            self.delayed_at(t);
+            self.sys
+                .jacobians(t, &self.y, &self.xd, &mut self.jx, &mut self.jd);
+            self.stats.jac_evals += 1;
+            ra.need_jac = false;
+            ra.jac_current = true;
+            ra.lu_h = f64::NAN;
+        }
+        if ra.lu_h != h {
+            // γ̂/h I − J and, per complex pair α ± iβ, the real 2d × 2d form of
+            // (α + iβ)/h I − J: [[α/h I − J, −β/h I], [β/h I, α/h I − J]]
+            let g = ra.tab.gamma_hat / h;
+            for r in 0..d {
+                for q in 0..d {
+                    let diag = if r == q { g } else { 0.0 };
+                    ra.lu_r[r * d + q] = diag - self.jx[r * d + q];
+                }
+            }
+            let mut ok = factor_small(d, &mut ra.lu_r, &mut ra.piv_r);
+            let (d2, m2) = (2 * d, 4 * d * d);
+            for (p, &(al, be)) in ra.tab.pairs.iter().enumerate() {
+                let m = &mut ra.lu_c[p * m2..(p + 1) * m2];
+                let (al, be) = (al / h, be / h);
+                for r in 0..d {
+                    for q in 0..d {
+                        let diag = if r == q { al } else { 0.0 };
+                        let jrq = self.jx[r * d + q];
+                        m[r * d2 + q] = diag - jrq;
+                        m[(d + r) * d2 + d + q] = diag - jrq;
+                        m[r * d2 + d + q] = if r == q { -be } else { 0.0 };
+                        m[(d + r) * d2 + q] = if r == q { be } else { 0.0 };
+                    }
+                }
+                ok &= factor_small(d2, m, &mut ra.piv_c[p * d2..(p + 1) * d2]);
+            }
+            self.stats.lu_decompositions += 1;
+            if !ok {
+                ra.lu_h = f64::NAN;
+                return Trial::NotFinite;
+            }
+            ra.lu_h = h;
+        }
+        // starting values: the previous collocation polynomial extrapolated (when the step
+        // ratio is moderate), else the explicit Euler guess z_i = c_i h f
+        if ra.h_prev > 0.0 && h <= 2.5 * ra.h_prev {
+            for i in 0..s {
+                let theta = 1.0 + ra.tab.c[i] * h / ra.h_prev;
+                for q in 0..d {
+                    ra.z[i * d + q] = dense_value(&self.dense, d, q, theta) - self.y[q];
+                }
+            }
+        } else {
+            for i in 0..s {
+                for q in 0..d {
+                    ra.z[i * d + q] = ra.tab.c[i] * h * self.f[q];
+                }
+            }
+        }
+        // simplified Newton
+        let mut faccon = ra.faccon;
+        let mut dynold = 0.0;
+        let mut theta = 0.0;
+        let mut iterations = 0;
+        loop {
+            if iterations == RADAU_MAXIT {
+                return self.radau_newton_failed(ra, h);
+            }
+            for i in 0..s {
+                for q in 0..d {
+                    self.ytmp[q] = self.y[q] + ra.z[i * d + q];
+                }
+                self.eval_rhs(t + ra.tab.c[i] * h, Vec2::TmpToK(i));
+            }
+            if !self.k[..n].iter().all(|v| v.is_finite()) {
+                return Trial::NotFinite;
+            }
+            // G = T⁻¹ (F − (A⁻¹ ⊗ I) z / h), solved block by block, Δz = T ΔW
+            for i in 0..s {
+                for q in 0..d {
+                    let mut acc = 0.0;
+                    for j in 0..s {
+                        acc += ra.tab.ainv[i * s + j] * ra.z[j * d + q];
+                    }
+                    ra.rp[i * d + q] = self.k[i * d + q] - acc / h;
+                }
+            }
+            for kk in 0..s {
+                for q in 0..d {
+                    let mut acc = 0.0;
+                    for i in 0..s {
+                        acc += ra.tab.tinv[kk * s + i] * ra.rp[i * d + q];
+                    }
+                    ra.w[kk * d + q] = acc;
+                }
+            }
+            solve_small(d, &ra.lu_r, &ra.piv_r, &mut ra.w[..d]);
+            let d2 = 2 * d;
+            for p in 0..ra.tab.pairs.len() {
+                let m = &ra.lu_c[p * d2 * d2..(p + 1) * d2 * d2];
+                let piv = &ra.piv_c[p * d2..(p + 1) * d2];
+                solve_small(d2, m, piv, &mut ra.w[(1 + 2 * p) * d..(3 + 2 * p) * d]);
+            }
+            for i in 0..s {
+                for q in 0..d {
+                    let mut acc = 0.0;
+                    for kk in 0..s {
+                        acc += ra.tab.t[i * s + kk] * ra.w[kk * d + q];
+                    }
+                    ra.dz[i * d + q] = acc;
+                }
+            }
+            let mut sum = 0.0;
+            for i in 0..s {
+                for q in 0..d {
+                    let sc = self.opts.atol + self.opts.rtol * self.y[q].abs();
+                    let r = ra.dz[i * d + q] / sc;
+                    sum += r * r;
+                }
+            }
+            let dyno = (sum / n as f64).sqrt();
+            if !dyno.is_finite() {
+                return Trial::NotFinite;
+            }
+            iterations += 1;
+            if iterations > 1 {
+                theta = dyno / dynold;
+                if theta >= 0.99 {
+                    return self.radau_newton_failed(ra, h);
+                }
+                faccon = theta / (1.0 - theta);
+            }
+            dynold = dyno.max(f64::EPSILON);
+            for m in 0..n {
+                ra.z[m] += ra.dz[m];
+            }
+            if faccon * dyno <= ra.fnewt {
+                break;
+            }
+        }
+        ra.faccon = faccon.max(f64::EPSILON).powf(0.8);
+        // solution (stiffly accurate) and the filtered error estimate
+        for q in 0..d {
+            self.y1[q] = self.y[q] + ra.z[(s - 1) * d + q];
+        }
+        // (I − h γ0 J)⁻¹ v = (γ̂/h I − J)⁻¹ v γ̂/h
+        let hg = h * ra.tab.gamma0;
+        let ghh = ra.tab.gamma_hat / h;
+        let estimate = |ra: &mut RadauState, f0: &[f64]| {
+            for q in 0..d {
+                let mut acc = hg * f0[q];
+                for j in 0..s {
+                    acc += ra.tab.e[j] * ra.z[j * d + q];
+                }
+                ra.err[q] = acc * ghh;
+            }
+            solve_small(d, &ra.lu_r, &ra.piv_r, &mut ra.err);
+        };
+        estimate(ra, &self.f);
+        let mut err = self.weighted_norm(&ra.err);
+        if err >= 1.0 && (ra.first || self.last_rejected) {
+            // Hairer's second filtering: f at y + err instead of f0
+            for q in 0..d {
+                self.ytmp[q] = self.y[q] + ra.err[q];
+            }
+            self.eval_rhs(t, Vec2::TmpToK(s));
+            let f1 = self.k[s * d..(s + 1) * d].to_vec();
+            estimate(ra, &f1);
+            err = self.weighted_norm(&ra.err);
+        }
+        if !err.is_finite() || !self.y1.iter().all(|v| v.is_finite()) {
+            return Trial::NotFinite;
+        }
+        const SAFE: f64 = 0.9;
+        let expo = 1.0 / (s as f64 + 1.0);
+        let fac =
+            SAFE.min(SAFE * (1 + 2 * RADAU_MAXIT) as f64 / (iterations + 2 * RADAU_MAXIT) as f64);
+        let mut quot = (err.max(1e-10).powf(expo) / fac).clamp(0.125, 5.0);
+        if err < 1.0 {
+            if !ra.first {
+                let facgus = (ra.hacc / h * (err * err / ra.erracc).max(1e-20).powf(expo) / SAFE)
+                    .clamp(0.125, 5.0);
+                quot = quot.max(facgus);
+            }
+            ra.first = false;
+            ra.hacc = h;
+            ra.erracc = err.max(1e-2);
+            let mut hnew = h / quot;
+            if self.last_rejected {
+                hnew = hnew.min(h);
+            }
+            // where Newton failed, approach that step size again only slowly (10 % per
+            // step that converged in ≤ 3 iterations): fewer failed trials at large steps
+            hnew = hnew.min(ra.h_newton);
+            if iterations <= 3 {
+                ra.h_newton *= 1.1;
+            }
+            self.last_rejected = false;
+            // keep J while Newton converges fast; keep h (and the LU) for small increases
+            ra.need_jac = theta > 1e-3;
+            ra.jac_current = false;
+            let q = hnew / h;
+            if !ra.need_jac && (1.0..=1.2).contains(&q) {
+                hnew = h;
+            }
+            // dense output: the collocation polynomial in the nested basis
+            for q in 0..d {
+                self.dense[q] = self.y[q];
+                for k in 1..=s {
+                    let mut acc = 0.0;
+                    for j in 0..s {
+                        acc += ra.tab.dense[(k - 1) * s + j] * ra.z[j * d + q];
+                    }
+                    self.dense[k * d + q] = acc;
+                }
+            }
+            self.dense[(s + 1) * d..].fill(0.0);
+            ra.h_prev = h;
+            self.h = hnew;
+            Trial::Accepted
+        } else {
+            self.h = if ra.first { 0.1 * h } else { h / quot };
+            self.last_rejected = true;
+            ra.need_jac = !ra.jac_current;
+            Trial::Rejected
+        }
+    }
+
+    /// Newton did not converge (or would not in time): halve the step, with a fresh Jacobian
+    /// unless it is already from this point.
+    fn radau_newton_failed(&mut self, ra: &mut RadauState, h: f64) -> Trial {
+        self.h = 0.5 * h;
+        self.last_rejected = true;
+        ra.need_jac = !ra.jac_current;
+        ra.faccon = 1.0;
+        ra.h_newton = 0.9 * h;
+        Trial::Rejected
+    }
+
     /// Hairer's stiffness test after an accepted explicit step: `h ρ̂ > bound` with
     /// `ρ̂ = ‖k_last − k_{last−1}‖ / ‖y1 − ytmp‖` (the last two stages are both at `t + h`,
     /// `ytmp` the input of stage `last − 1`) on 15 accepted steps, not interrupted by 6
@@ -1014,6 +1352,61 @@ impl<S: DelaySystem> Integrator<S> {
         } else {
             self.calm = 0;
         }
+    }
+}
+
+impl RadauState {
+    fn new(d: usize, opts: &Options) -> Self {
+        let tab = RadauTableau::new(RADAU_STAGES);
+        let n = tab.s * d;
+        let pairs = tab.pairs.len();
+        // Newton stops when its predicted remaining error is below 0.003 of the tolerance
+        // (the order-9 solution is far more accurate than the order-5 estimate says, so the
+        // bound is tighter than `radau5`'s 0.03; measured on the LuGre benchmark runs, 0.01
+        // and 0.03 let the Newton error dominate), and not below rounding
+        let fnewt = (10.0 * f64::EPSILON / opts.rtol.max(1e-300)).max(0.003);
+        Self {
+            z: vec![0.0; n],
+            dz: vec![0.0; n],
+            rp: vec![0.0; n],
+            w: vec![0.0; n],
+            lu_r: vec![0.0; d * d],
+            piv_r: vec![0; d],
+            lu_c: vec![0.0; pairs * 4 * d * d],
+            piv_c: vec![0; pairs * 2 * d],
+            err: vec![0.0; d],
+            lu_h: f64::NAN,
+            need_jac: true,
+            jac_current: false,
+            faccon: 1.0,
+            fnewt,
+            h_prev: 0.0,
+            h_newton: f64::INFINITY,
+            first: true,
+            hacc: 0.0,
+            erracc: 1.0,
+            tab,
+        }
+    }
+}
+
+/// LU of a small matrix, unrolled for the LuGre sizes (3, and 6 for the complex blocks).
+#[inline]
+fn factor_small(n: usize, a: &mut [f64], piv: &mut [usize]) -> bool {
+    match n {
+        3 => lu_factor::<3>(n, a, piv),
+        6 => lu_factor::<6>(n, a, piv),
+        _ => lu_factor::<0>(n, a, piv),
+    }
+}
+
+/// Solve with the factors of [`factor_small`].
+#[inline]
+fn solve_small(n: usize, lu: &[f64], piv: &[usize], b: &mut [f64]) {
+    match n {
+        3 => lu_solve::<3>(n, lu, piv, b),
+        6 => lu_solve::<6>(n, lu, piv, b),
+        _ => lu_solve::<0>(n, lu, piv, b),
     }
 }
 

@@ -49,7 +49,12 @@ fn decay_rate_matches_the_rightmost_root() {
         let (re, _) = lambert_rightmost(b, tau);
         let sys =
             LinearDde::new(Matrix::zeros(1), vec![(tau, Matrix::from_rows(&[&[-b]]))]).unwrap();
-        for method in [Method::Explicit, Method::Rosenbrock, Method::Explicit8] {
+        for method in [
+            Method::Explicit,
+            Method::Rosenbrock,
+            Method::Explicit8,
+            Method::Radau,
+        ] {
             let o = Options {
                 method,
                 rtol: 1e-10,
@@ -249,7 +254,12 @@ fn history_memory_is_bounded_by_the_delay() {
 fn work_statistics() {
     let mut snap = String::new();
     let p = Problem::new(scalar(1.0), 0.0, 10.0, InitialFunction::Constant(vec![1.0]));
-    for m in [Method::Explicit, Method::Rosenbrock, Method::Explicit8] {
+    for m in [
+        Method::Explicit,
+        Method::Rosenbrock,
+        Method::Explicit8,
+        Method::Radau,
+    ] {
         let s = solve(
             &p,
             &Options {
@@ -275,6 +285,14 @@ fn work_statistics() {
         },
     );
     snap += &format!("stiff k = 1e4, Auto8 ({}): {:?}\n", s.method_used, s.stats);
+    let s = solve(
+        &p,
+        &Options {
+            method: Method::Radau,
+            ..Options::default()
+        },
+    );
+    snap += &format!("stiff k = 1e4, Radau ({}): {:?}\n", s.method_used, s.stats);
     insta::assert_snapshot!(snap);
 }
 
@@ -316,13 +334,16 @@ mod properties {
             let e = solve(&p, &tight(Method::Explicit));
             let r = solve(&p, &tight(Method::Rosenbrock));
             let e8 = solve(&p, &tight(Method::Explicit8));
-            prop_assert!(e.status.is_ok() && r.status.is_ok() && e8.status.is_ok());
+            let ra = solve(&p, &tight(Method::Radau));
+            prop_assert!(e.status.is_ok() && r.status.is_ok() && e8.status.is_ok() && ra.status.is_ok());
             prop_assert_eq!(e.times.len(), r.times.len());
             prop_assert_eq!(e.times.len(), e8.times.len());
+            prop_assert_eq!(e.times.len(), ra.times.len());
             let scale = e.states.iter().map(|x| x[0].abs()).fold(1.0, f64::max);
-            for ((x, y), z) in e.states.iter().zip(&r.states).zip(&e8.states) {
+            for (((x, y), z), w) in e.states.iter().zip(&r.states).zip(&e8.states).zip(&ra.states) {
                 prop_assert!((x[0] - y[0]).abs() <= 1e-7 * scale, "{} vs {}", x[0], y[0]);
                 prop_assert!((x[0] - z[0]).abs() <= 1e-7 * scale, "{} vs {}", x[0], z[0]);
+                prop_assert!((x[0] - w[0]).abs() <= 1e-7 * scale, "radau {} vs {}", x[0], w[0]);
             }
         }
     }
@@ -352,7 +373,12 @@ fn fixed_dimension_and_generic_steppers_agree() {
         |copies| LinearDde::new(block(&a, copies), vec![(0.75, block(&b, copies))]).unwrap();
     let x0 = [1.0, 0.0, 0.5];
     let tol = 1e-8;
-    for method in [Method::Explicit, Method::Rosenbrock, Method::Auto] {
+    for method in [
+        Method::Explicit,
+        Method::Rosenbrock,
+        Method::Auto,
+        Method::Radau,
+    ] {
         let opts = Options {
             rtol: tol,
             atol: tol,

@@ -54,6 +54,7 @@ fn default_tolerances_meet_3e_5() {
         Method::Auto,
         Method::Explicit8,
         Method::Auto8,
+        Method::Radau,
     ] {
         let e = linf_error(
             &Options {
@@ -77,6 +78,8 @@ fn tight_tolerances_meet_1e_10() {
     assert!(e <= 1e-10, "rosenbrock: {e:e}");
     let e = linf_error(&opts(Method::Explicit8, 1e-12, 1e-12), &exact, 10.0, None);
     assert!(e <= 1e-10, "explicit8: {e:e}");
+    let e = linf_error(&opts(Method::Radau, 1e-12, 1e-12), &exact, 10.0, None);
+    assert!(e <= 1e-10, "radau: {e:e}");
 }
 
 /// Fixed steps h = 1/n (tolerances so loose that no step is rejected or changed) on
@@ -129,7 +132,12 @@ fn a_switch_of_the_system_is_exact() {
     // a = 1 until t = 2.5, then a = 2: the switch and its propagations 3.5, 4.5, … are
     // breakpoints; the method-of-steps solution has the same pieces.
     let exact = Exact::new(10.0, |k| if k < 5 { 1.0 } else { 2.0 });
-    for m in [Method::Explicit, Method::Rosenbrock, Method::Explicit8] {
+    for m in [
+        Method::Explicit,
+        Method::Rosenbrock,
+        Method::Explicit8,
+        Method::Radau,
+    ] {
         let e = linf_error(&opts(m, 1e-10, 1e-10), &exact, 10.0, Some((2.5, 2.0)));
         assert!(e <= 1e-8, "{m:?}: {e:e}");
     }
@@ -153,4 +161,56 @@ fn sampled_output_follows_the_exact_solution() {
 fn dop853_converges_with_order_8() {
     let p = measured_order(Method::Explicit8, &[1, 2, 3, 4, 6]);
     assert!((7.5..8.7).contains(&p), "order {p}");
+}
+
+/// Radau IIA with 5 stages at fixed steps h = 1, ½, ⅓, ¼ on the smooth problem of
+/// [`measured_order`]: the step is of order 2s − 1 = 9 at the mesh points, the collocation
+/// polynomial that serves as the history only of order s + 1 = 6 in between; with the delay
+/// a multiple of h (a constrained mesh) the delayed arguments fall on earlier collocation
+/// nodes, where the superconvergence survives, so the measured order is 9 (8.8 measured).
+#[test]
+fn radau_converges_with_order_9_on_a_constrained_mesh() {
+    let p = measured_order(Method::Radau, &[1, 2, 3, 4]);
+    assert!((8.3..9.7).contains(&p), "order {p}");
+}
+
+/// A stiff DDE with a known solution: `x' = λ (x − sin t) + cos t + (x(t − 1) − sin(t − 1))`,
+/// λ = −10⁴, history `sin t`, has the solution `sin t`. Here `J = λ ≠ 0`, so the simplified
+/// Newton iteration really iterates; an explicit method would need h ≤ 3.3e-4 (≥ 60 000
+/// steps on [0, 20]), Radau takes the steps the accuracy allows.
+#[test]
+fn radau_on_a_stiff_linear_dde_is_accurate_at_large_steps() {
+    use dde::{DelaySystem, Status};
+    #[derive(Clone)]
+    struct Stiff;
+    impl DelaySystem for Stiff {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn delays(&self) -> &[f64] {
+            &[1.0]
+        }
+        fn rhs(&self, t: f64, x: &[f64], xd: &[f64], dx: &mut [f64]) {
+            let lam = -1e4;
+            dx[0] = lam * x[0] - lam * t.sin() + t.cos() + (xd[0] - (t - 1.0).sin());
+        }
+        fn jacobians(&self, _t: f64, _x: &[f64], _xd: &[f64], jx: &mut [f64], jd: &mut [f64]) {
+            jx[0] = -1e4;
+            jd[0] = 1.0;
+        }
+    }
+    let history =
+        InitialFunction::Function(std::sync::Arc::new(|t: f64, x: &mut [f64]| x[0] = t.sin()));
+    let p = Problem::new(Stiff, 0.0, 20.0, history);
+    let sol = solve(&p, &opts(Method::Radau, 1e-9, 1e-9));
+    assert_eq!(sol.status, Status::Ok);
+    assert_eq!(sol.method_used, "radau");
+    assert!(
+        (sol.y[0] - 20f64.sin()).abs() < 1e-8,
+        "{} vs {}",
+        sol.y[0],
+        20f64.sin()
+    );
+    eprintln!("{:?}", sol.stats);
+    assert!(sol.stats.steps < 400, "{:?}", sol.stats);
 }

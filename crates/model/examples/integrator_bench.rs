@@ -115,6 +115,7 @@ fn main() -> std::io::Result<()> {
                             "Rosenbrock" => Method::Rosenbrock,
                             "Explicit8" => Method::Explicit8,
                             "Auto8" => Method::Auto8,
+                            "Radau" => Method::Radau,
                             _ => return None,
                         };
                         Some((m, tol.parse().ok()?))

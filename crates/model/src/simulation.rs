@@ -2,7 +2,7 @@
 //!
 //! [`simulate`] integrates eq. (7) with `crates/integrator` (Dormand–Prince 5(4), switching
 //! to Rodas4 when the bristle mode `≈ −σ0 vb/g(vb)` makes it stiff; DOP853 on request,
-//! [`Method::Explicit8`] / [`Method::Auto8`]) through a
+//! [`Method::Explicit8`] / [`Method::Auto8`]; Radau IIA of order 9, [`Method::Radau`]) through a
 //! piecewise-constant parameter schedule (Fig. 6 of the paper switches `kc1` at τ = 150, 300,
 //! 450, 600). Each switch is a breakpoint, and so are its propagations by the delay. The
 //! summaries ([`Summary`]) are accumulated step by step from the dense output over the
@@ -28,6 +28,8 @@ pub enum Method {
     Explicit8,
     /// DOP853 while not stiffness-limited, the Rosenbrock method while it is.
     Auto8,
+    /// Radau IIA collocation with 5 stages (implicit, order 9, L-stable).
+    Radau,
 }
 
 /// One change of the parameter schedule: from time `t` on, parameter `name` takes `value`.
@@ -769,6 +771,7 @@ pub fn simulate(p: &Params, schedule: &[ScheduleChange], opts: &SimulationOption
             Method::Rosenbrock => integrator::Method::Rosenbrock,
             Method::Explicit8 => integrator::Method::Explicit8,
             Method::Auto8 => integrator::Method::Auto8,
+            Method::Radau => integrator::Method::Radau,
         },
         max_steps: opts.max_steps,
         history_span: span,

@@ -37,7 +37,7 @@ fn run_fig6(rtol: f64, atol: f64, method: Method) -> Simulation {
 /// on the last 50 time units of its 150-unit segment).
 #[test]
 fn fig6_schedule_reproduces_the_paper() {
-    for method in [Method::Auto, Method::Auto8] {
+    for method in [Method::Auto, Method::Auto8, Method::Radau] {
         fig6_with(method);
     }
 }
@@ -156,14 +156,16 @@ fn decay_rate_matches_the_rightmost_root() {
 }
 
 /// Realistic bristle stiffness σ0 = 1e5 (bristle eigenvalue ≈ −σ0 vb/g(vb) ≈ −1.7e5): the run
-/// finishes with a modest number of steps because Auto (and Auto8) switch to Rodas4, and its
-/// summary agrees with a tight-tolerance Rodas4 reference.
+/// finishes with a modest number of steps because Auto (and Auto8) switch to Rodas4 (Radau is
+/// implicit throughout), and its summary agrees with a tight-tolerance Rodas4 reference.
 #[test]
 fn stiff_bristles_sigma0_1e5() {
     for (kc1, method) in [
         (2.0, Method::Auto),
         (5.0, Method::Auto),
         (2.0, Method::Auto8),
+        (2.0, Method::Radau),
+        (5.0, Method::Radau),
     ] {
         let p = Params {
             sigma0: 1e5,
@@ -196,7 +198,12 @@ fn stiff_bristles_sigma0_1e5() {
             reference.steps, reference.summary
         );
         assert!(sim.status.is_ok() && reference.status.is_ok());
-        assert!(sim.method.contains("rosenbrock"), "{}", sim.method);
+        let implicit = if method == Method::Radau {
+            "radau"
+        } else {
+            "rosenbrock"
+        };
+        assert!(sim.method.contains(implicit), "{}", sim.method);
         assert!(sim.steps < 200_000, "{}", sim.steps);
         let (a, b) = (&sim.summary, &reference.summary);
         assert_eq!((a.stick, a.decayed), (b.stick, b.decayed));

@@ -19,7 +19,7 @@ pub struct Settings {
     pub rtol: f64,
     /// Absolute tolerance.
     pub atol: f64,
-    /// "auto", "explicit", "rosenbrock", "explicit8" or "auto8".
+    /// "auto", "explicit", "rosenbrock", "explicit8", "auto8" or "radau".
     pub method: &'static str,
     /// Step budget.
     pub max_steps: u64,
@@ -37,7 +37,14 @@ pub struct Settings {
 }
 
 /// Method names accepted in configs.
-pub const METHODS: [&str; 5] = ["auto", "explicit", "rosenbrock", "explicit8", "auto8"];
+pub const METHODS: [&str; 6] = [
+    "auto",
+    "explicit",
+    "rosenbrock",
+    "explicit8",
+    "auto8",
+    "radau",
+];
 
 impl Default for Settings {
     fn default() -> Self {
@@ -90,6 +97,7 @@ impl Settings {
                 "rosenbrock" => Method::Rosenbrock,
                 "explicit8" => Method::Explicit8,
                 "auto8" => Method::Auto8,
+                "radau" => Method::Radau,
                 _ => Method::Auto,
             },
             max_steps: self.max_steps,
