@@ -30,6 +30,14 @@ pub trait DelaySystem {
     fn delayed_components(&self) -> Vec<bool> {
         vec![true; self.dim()]
     }
+
+    /// A scalar function `σ(t, x)` whose zero set is where the right-hand side is not smooth
+    /// in `x(t)` (LuGre: `vr = vb − u`, where `|vr|` has its kink), or `None` (the default: `f`
+    /// is smooth). Integrators that honour it end a step on each sign change of `σ` along the
+    /// solution, so no step straddles the kink.
+    fn switching(&self, _t: f64, _x: &[f64]) -> Option<f64> {
+        None
+    }
 }
 
 /// Central-difference Jacobians of any [`DelaySystem`], with step `h_j = ε^{1/3} max(1, |v_j|)`.

@@ -1,5 +1,7 @@
-//! LU factorisation with partial pivoting of the small dense iteration matrix
-//! `I/(γh) − J` of the Rosenbrock method (d = 3 for LuGre, so no BLAS).
+//! LU factorisation with partial pivoting of the small dense iteration matrices
+//! (`I/(γh) − J` of the Rosenbrock method, the real and complex blocks of Radau IIA; d = 3
+//! for LuGre, so no BLAS), and explicit 3 × 3 inverses (real and complex, by the adjugate)
+//! for the Radau blocks, whose solves then are nine multiply-adds.
 
 // Index loops over stages and components read like the tableaux they implement.
 #![allow(clippy::needless_range_loop)]
@@ -67,10 +69,145 @@ pub(crate) fn lu_solve<const N: usize>(n: usize, lu: &[f64], piv: &[usize], b: &
     }
 }
 
+/// The inverse of the real 3 × 3 matrix `m` (row-major) by the adjugate; `None` if the
+/// determinant is zero or not finite, or small against the entries (relative 1e-13), where
+/// the adjugate formula loses its accuracy.
+#[inline]
+pub(crate) fn inverse3(m: &[f64; 9]) -> Option<[f64; 9]> {
+    let c = [
+        m[4] * m[8] - m[5] * m[7],
+        m[5] * m[6] - m[3] * m[8],
+        m[3] * m[7] - m[4] * m[6],
+    ];
+    let det = m[0] * c[0] + m[1] * c[1] + m[2] * c[2];
+    let scale = m.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    if !(det.is_finite() && det.abs() > 1e-13 * scale * scale * scale) {
+        return None;
+    }
+    let r = 1.0 / det;
+    Some([
+        c[0] * r,
+        (m[2] * m[7] - m[1] * m[8]) * r,
+        (m[1] * m[5] - m[2] * m[4]) * r,
+        c[1] * r,
+        (m[0] * m[8] - m[2] * m[6]) * r,
+        (m[2] * m[3] - m[0] * m[5]) * r,
+        c[2] * r,
+        (m[1] * m[6] - m[0] * m[7]) * r,
+        (m[0] * m[4] - m[1] * m[3]) * r,
+    ])
+}
+
+/// A complex number as `(re, im)`, for [`inverse3_complex`].
+type C = (f64, f64);
+
+#[inline(always)]
+fn cmul(a: C, b: C) -> C {
+    (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0)
+}
+
+#[inline(always)]
+fn csub(a: C, b: C) -> C {
+    (a.0 - b.0, a.1 - b.1)
+}
+
+/// The inverse of the complex 3 × 3 matrix `re + i im` (row-major) by the adjugate, as
+/// `(re, im)`; `None` under the conditions of [`inverse3`].
+#[inline]
+pub(crate) fn inverse3_complex(re: &[f64; 9], im: &[f64; 9]) -> Option<([f64; 9], [f64; 9])> {
+    let m: [C; 9] = std::array::from_fn(|k| (re[k], im[k]));
+    let minor = |a: usize, b: usize, c: usize, d: usize| csub(cmul(m[a], m[b]), cmul(m[c], m[d]));
+    // adjugate (transposed cofactors), row-major
+    let adj = [
+        minor(4, 8, 5, 7),
+        minor(2, 7, 1, 8),
+        minor(1, 5, 2, 4),
+        minor(5, 6, 3, 8),
+        minor(0, 8, 2, 6),
+        minor(2, 3, 0, 5),
+        minor(3, 7, 4, 6),
+        minor(1, 6, 0, 7),
+        minor(0, 4, 1, 3),
+    ];
+    let det = {
+        let t = [cmul(m[0], adj[0]), cmul(m[1], adj[3]), cmul(m[2], adj[6])];
+        (t[0].0 + t[1].0 + t[2].0, t[0].1 + t[1].1 + t[2].1)
+    };
+    // max(|re|, |im|) is within √2 of the modulus: good enough for the singularity guard
+    let scale = m
+        .iter()
+        .fold(0.0f64, |a, v| a.max(v.0.abs()).max(v.1.abs()));
+    let dn2 = det.0 * det.0 + det.1 * det.1;
+    let s3 = scale * scale * scale;
+    if !(dn2.is_finite() && dn2 > 1e-26 * s3 * s3) {
+        return None;
+    }
+    let r = (det.0 / dn2, -det.1 / dn2);
+    let mut out = ([0.0; 9], [0.0; 9]);
+    for k in 0..9 {
+        let v = cmul(adj[k], r);
+        out.0[k] = v.0;
+        out.1[k] = v.1;
+    }
+    Some(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    proptest! {
+        /// `m · inverse3(m) = I` and the complex inverse against the real 6 × 6 form
+        /// `[[re, −im], [im, re]]` solved by LU.
+        #[test]
+        fn explicit_inverses_invert(
+            re in proptest::collection::vec(-1.0..1.0f64, 9),
+            im in proptest::collection::vec(-1.0..1.0f64, 9),
+            shift in 0.5..50.0f64,
+        ) {
+            let mut a: [f64; 9] = re.clone().try_into().unwrap();
+            for i in 0..3 { a[i * 3 + i] += shift; }
+            let inv = inverse3(&a).unwrap();
+            for i in 0..3 {
+                for j in 0..3 {
+                    let v: f64 = (0..3).map(|k| a[i * 3 + k] * inv[k * 3 + j]).sum();
+                    let want = if i == j { 1.0 } else { 0.0 };
+                    prop_assert!((v - want).abs() < 1e-12, "{v}");
+                }
+            }
+            let b: [f64; 9] = im.clone().try_into().unwrap();
+            let (ir, ii) = inverse3_complex(&a, &b).unwrap();
+            // the real form of (a + i b) x = e_j, solved by LU, for each column j
+            let mut big = vec![0.0; 36];
+            for r in 0..3 {
+                for q in 0..3 {
+                    big[r * 6 + q] = a[r * 3 + q];
+                    big[(r + 3) * 6 + q + 3] = a[r * 3 + q];
+                    big[r * 6 + q + 3] = -b[r * 3 + q];
+                    big[(r + 3) * 6 + q] = b[r * 3 + q];
+                }
+            }
+            let mut piv = [0usize; 6];
+            prop_assert!(lu_factor::<0>(6, &mut big, &mut piv));
+            for j in 0..3 {
+                let mut x = vec![0.0; 6];
+                x[j] = 1.0;
+                lu_solve::<0>(6, &big, &piv, &mut x);
+                for r in 0..3 {
+                    prop_assert!((x[r] - ir[r * 3 + j]).abs() < 1e-11);
+                    prop_assert!((x[r + 3] - ii[r * 3 + j]).abs() < 1e-11);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn explicit_inverse_reports_singular_matrices() {
+        assert!(inverse3(&[1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 1.0, 1.0]).is_none());
+        let z = [0.0; 9];
+        assert!(inverse3_complex(&[1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 1.0, 1.0], &z).is_none());
+    }
 
     proptest! {
         #[test]

@@ -213,6 +213,17 @@ fn bisect(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
 }
 
 impl RadauTableau {
+    /// The tableau for `s` stages, computed once per process (runs of a sweep share it).
+    pub(crate) fn cached(s: usize) -> &'static Self {
+        use std::sync::OnceLock;
+        static TABLES: [OnceLock<RadauTableau>; 4] = [const { OnceLock::new() }; 4];
+        assert!(
+            s % 2 == 1 && s <= 7,
+            "Radau IIA with {s} stages is not provided"
+        );
+        TABLES[s / 2].get_or_init(|| Self::new(s))
+    }
+
     /// The tableau for `s` stages. Panics unless `s` is odd and at most 7 (a programming
     /// error: the stage count is fixed in the code, not user input).
     pub(crate) fn new(s: usize) -> Self {
@@ -311,8 +322,18 @@ impl RadauTableau {
             let tb: Vec<f64> = (0..s)
                 .map(|i| (0..s).map(|j| m[i * s + j] * ta[j]).sum::<f64>() / be)
                 .collect();
-            cols.push(ta);
-            cols.push(tb);
+            // any rotation (and common scaling) of (t_a, t_b) keeps the block [α −β; β α]:
+            // make them orthogonal and of mean unit length, which keeps T well conditioned
+            let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+            let (daa, dbb, dab) = (dot(&ta, &ta), dot(&tb, &tb), dot(&ta, &tb));
+            let phi = 0.5 * (2.0 * dab).atan2(daa - dbb);
+            let (c, sn) = (phi.cos(), phi.sin());
+            let mut ra: Vec<f64> = (0..s).map(|i| c * ta[i] + sn * tb[i]).collect();
+            let mut rb: Vec<f64> = (0..s).map(|i| -sn * ta[i] + c * tb[i]).collect();
+            let scale = (0.5 * (dot(&ra, &ra) + dot(&rb, &rb))).sqrt();
+            ra.iter_mut().chain(rb.iter_mut()).for_each(|v| *v /= scale);
+            cols.push(ra);
+            cols.push(rb);
         }
         let t: Vec<f64> = (0..s * s).map(|m| cols[m % s][m / s]).collect();
         let tinv = inverse(s, &t);

@@ -100,6 +100,12 @@ impl DelaySystem for LuGre {
     fn delayed_components(&self) -> Vec<bool> {
         vec![!self.delays.is_empty(), false, false]
     }
+
+    /// The relative velocity `vr = vb − u`: `|vr|` in the bristle equation has its kink at 0.
+    #[inline]
+    fn switching(&self, _t: f64, x: &[f64]) -> Option<f64> {
+        Some(self.params.vb - x[1])
+    }
 }
 
 /// `sgn` with `sgn(0) = 0` (the subgradient midpoint of `|v|` at 0).
