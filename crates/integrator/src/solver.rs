@@ -238,6 +238,8 @@ pub(crate) fn delay_combinations(delays: &[f64], order: usize) -> Vec<f64> {
 enum Trial {
     Accepted,
     Rejected,
+    /// Shortened before any work (Radau: a kink predicted inside): retry, not a rejection.
+    Shortened,
     NotFinite,
 }
 
@@ -323,16 +325,14 @@ struct RadauState {
     lu_c: Vec<f64>,
     piv_c: Vec<usize>,
     err: Vec<f64>,
-    /// The step size the two LUs are for (NaN: none).
-    lu_h: f64,
-    /// The Jacobian must be re-evaluated at the current point before the next trial.
-    need_jac: bool,
-    /// The Jacobian was evaluated at the current point (a rejection then needs only a new LU).
-    jac_current: bool,
     /// Newton's `θ/(1 − θ)` memory (Hairer's `FACCON`).
     faccon: f64,
     /// Newton stopping bound in units of the tolerance.
     fnewt: f64,
+    /// This step was already shortened to a predicted kink.
+    shortened: bool,
+    /// The step size proposed before the step was shortened to a kink (0: not shortened).
+    h_unshortened: f64,
     /// Steps above this made Newton fail recently (grows again after easy steps).
     h_newton: f64,
     /// Previous accepted step size (for the extrapolated starting values); 0: none.
@@ -443,10 +443,6 @@ impl<S: DelaySystem> Integrator<S> {
         self.iasti = 0;
         self.nonsti = 0;
         self.ro_first = true;
-        if let Some(ra) = self.radau.as_mut() {
-            ra.need_jac = true;
-            ra.lu_h = f64::NAN;
-        }
         let t = self.t;
         self.add_discontinuity(t);
     }
@@ -715,6 +711,7 @@ impl<S: DelaySystem> Integrator<S> {
                     nonfinite_streak = false;
                     self.stats.rejected += 1;
                 }
+                Trial::Shortened => {}
                 Trial::NotFinite => {
                     nonfinite_streak = true;
                     self.stats.rejected += 1;
@@ -1081,7 +1078,8 @@ impl<S: DelaySystem> Integrator<S> {
         let n = s * d;
         // starting values: the previous collocation polynomial extrapolated (when the step
         // ratio is moderate), else the explicit Euler guess z_i = c_i h f
-        if ra.h_prev > 0.0 && h <= 2.5 * ra.h_prev {
+        let extrapolated = ra.h_prev > 0.0 && h <= 2.5 * ra.h_prev;
+        if extrapolated {
             for i in 0..s {
                 let theta = 1.0 + ra.tab.c[i] * h / ra.h_prev;
                 for q in 0..d {
@@ -1094,6 +1092,18 @@ impl<S: DelaySystem> Integrator<S> {
                     ra.z[i * d + q] = ra.tab.c[i] * h * self.f[q];
                 }
             }
+        }
+        // a kink predicted by the starting values: shorten the step to end just past it
+        // before any Newton work (once per step; the check after Newton still applies)
+        if extrapolated
+            && !ra.shortened
+            && let Some(theta) = self.radau_kink(ra, h, true)
+        {
+            ra.shortened = true;
+            ra.h_unshortened = ra.h_unshortened.max(h);
+            self.stats.kinks += 1;
+            self.h = theta * h;
+            return Trial::Shortened;
         }
         // the delayed arguments of the stages lie in the computed solution (h ≤ τ_min): the
         // same for every Newton iteration, looked up once
@@ -1118,20 +1128,9 @@ impl<S: DelaySystem> Integrator<S> {
             self.sys
                 .jacobians(tm, &self.ytmp, xd, &mut self.jx, &mut self.jd);
             self.stats.jac_evals += 1;
-            ra.need_jac = false;
-            ra.jac_current = true;
-            ra.lu_h = f64::NAN;
         }
-        if ra.need_jac {
-            self.delayed_at(t);
-            self.sys
-                .jacobians(t, &self.y, &self.xd, &mut self.jx, &mut self.jd);
-            self.stats.jac_evals += 1;
-            ra.need_jac = false;
-            ra.jac_current = true;
-            ra.lu_h = f64::NAN;
-        }
-        if ra.lu_h != h {
+        {
+            // (the Jacobian is new in every trial, and so are these)
             // γ̂/h I − J and, per complex pair α ± iβ, the real 2d × 2d form of
             // (α + iβ)/h I − J: [[α/h I − J, −β/h I], [β/h I, α/h I − J]]
             let g = ra.tab.gamma_hat / h;
@@ -1168,10 +1167,8 @@ impl<S: DelaySystem> Integrator<S> {
             }
             self.stats.lu_decompositions += 1;
             if !ok {
-                ra.lu_h = f64::NAN;
                 return Trial::NotFinite;
             }
-            ra.lu_h = h;
         }
         // simplified Newton, block-diagonalised by T (Λ = T⁻¹ A⁻¹ T):
         // (Λ/h ⊗ I − I ⊗ J) ΔW = (T⁻¹ ⊗ I) (F(z) − (A⁻¹ ⊗ I) z / h), Δz = (T ⊗ I) ΔW.
@@ -1192,7 +1189,6 @@ impl<S: DelaySystem> Integrator<S> {
         let hinv = 1.0 / h;
         let mut faccon = ra.faccon;
         let mut dynold = 0.0;
-        let mut theta = 0.0;
         let mut iterations = 0;
         loop {
             if iterations == RADAU_MAXIT {
@@ -1211,10 +1207,8 @@ impl<S: DelaySystem> Integrator<S> {
                     &mut self.k[i * d..(i + 1) * d],
                 );
             }
+            // (a non-finite stage value makes the increment norm below non-finite)
             let f = &self.k[..n];
-            if !f.iter().all(|v| v.is_finite()) {
-                return Trial::NotFinite;
-            }
             // right-hand side G = T⁻¹ (F − (A⁻¹ ⊗ I) z / h) (the residual formed in z, where
             // its cancellation costs cond(A) ≈ 55 roundings, not cond(T) ≈ 180)
             for i in 0..s {
@@ -1285,7 +1279,7 @@ impl<S: DelaySystem> Integrator<S> {
             }
             iterations += 1;
             if iterations > 1 {
-                theta = dyno / dynold;
+                let theta = dyno / dynold;
                 if theta >= 0.99 {
                     return self.radau_newton_failed(ra, h);
                 }
@@ -1314,7 +1308,8 @@ impl<S: DelaySystem> Integrator<S> {
         }
         // a kink of f inside the step (sign change of the switching function at the nodes):
         // retry with the step ending just past it
-        if let Some(theta) = self.radau_kink(ra, h) {
+        if let Some(theta) = self.radau_kink(ra, h, false) {
+            ra.h_unshortened = ra.h_unshortened.max(h);
             self.stats.kinks += 1;
             self.h = theta * h;
             return Trial::Rejected;
@@ -1359,15 +1354,12 @@ impl<S: DelaySystem> Integrator<S> {
         if !err.is_finite() || !self.y1.iter().all(|v| v.is_finite()) {
             return Trial::NotFinite;
         }
-        const SAFE: f64 = 0.9;
-        // x^(1/(s + 1)); for s = 5 as ∛√x (two cheap roots instead of `powf`)
-        let root = |x: f64| {
-            if s == 5 {
-                x.sqrt().cbrt()
-            } else {
-                x.powf(1.0 / (s as f64 + 1.0))
-            }
-        };
+        // safety factor 0.7 (Hairer: 0.9): measured on the LuGre runs, fewer rejected trials
+        // (0–333 instead of 339–775 on the pure-slip run) outweigh the smaller steps
+        const SAFE: f64 = 0.7;
+        // x^(1/(s + 1)) as exp(ln x/(s + 1)) (cheaper than `powf` and the soft `cbrt`)
+        let expo = 1.0 / (s as f64 + 1.0);
+        let root = |x: f64| (expo * x.ln()).exp();
         // Hairer's safety factor falls with the Newton iterations used (his NIT = 7 here:
         // with 10 the controller was measurably too bold on the LuGre runs)
         const NIT: usize = 7;
@@ -1393,13 +1385,13 @@ impl<S: DelaySystem> Integrator<S> {
                 ra.h_newton *= 1.1;
             }
             self.last_rejected = false;
-            // keep J while Newton converges fast; keep h (and the LU) for small increases
-            ra.need_jac = theta > 1e-3;
-            ra.jac_current = false;
-            let q = hnew / h;
-            if !ra.need_jac && (1.0..=1.2).contains(&q) {
-                hnew = h;
+            // a step shortened to land on a kink says nothing about the step size after it:
+            // continue with the size proposed before the shortening (if not larger)
+            if ra.h_unshortened > h {
+                hnew = hnew.max(ra.h_unshortened.min(hnew * 8.0));
             }
+            ra.h_unshortened = 0.0;
+            ra.shortened = false;
             // dense output: the collocation polynomial
             let w = self.dense.len();
             self.dense.copy_from_slice(&ra.dense[..w]);
@@ -1409,17 +1401,17 @@ impl<S: DelaySystem> Integrator<S> {
         } else {
             self.h = if ra.first { 0.1 * h } else { h / quot };
             self.last_rejected = true;
-            ra.need_jac = !ra.jac_current;
             Trial::Rejected
         }
     }
 
     /// Where the switching function `σ` of the system changes sign inside the trial step
-    /// (checked at `t` and the stage nodes, located on the trial polynomial `ra.dense` by
-    /// bisection): the fraction `θ ∈ (0, 1)` of the step just past the first zero, or `None`
+    /// (checked at `t` and the stage nodes `y + z_i`, located by bisection on the trial
+    /// polynomial `ra.dense`, or with `predicted` on the previous step's polynomial
+    /// extrapolated, which gave the starting values `z_i`): the fraction `θ ∈ (0, 1)` of the step just past the first zero, or `None`
     /// if there is none or it lies within `1e-4 h` of either end (the previous step landed
     /// on it, or the kink is too close to the end to matter).
-    fn radau_kink(&mut self, ra: &RadauState, h: f64) -> Option<f64> {
+    fn radau_kink(&mut self, ra: &RadauState, h: f64, predicted: bool) -> Option<f64> {
         let (d, t, s) = (self.d, self.t, ra.tab.s);
         let sig0 = self.sys.switching(t, &self.y)?;
         let mut lo = (0.0, sig0);
@@ -1437,14 +1429,20 @@ impl<S: DelaySystem> Integrator<S> {
             lo = (c, si);
         }
         let (mut a, mut b, sa) = bracket?;
-        let dense = &ra.dense[..self.dense.len()];
+        // the state at the fraction m of the step: on the trial's polynomial, or (predicted)
+        // on the previous step's, extrapolated
+        let (dense, off, scale) = if predicted {
+            (&self.dense[..], 1.0, h / ra.h_prev)
+        } else {
+            (&ra.dense[..self.dense.len()], 0.0, 1.0)
+        };
         for _ in 0..60 {
             let m = 0.5 * (a + b);
             if m <= a || m >= b {
                 break;
             }
             for q in 0..d {
-                self.ytmp[q] = dense_value(dense, d, q, m);
+                self.ytmp[q] = dense_value(dense, d, q, off + m * scale);
             }
             let sm = self.sys.switching(t + m * h, &self.ytmp)?;
             if sm * sa > 0.0 {
@@ -1462,12 +1460,11 @@ impl<S: DelaySystem> Integrator<S> {
         (b * h > tiny && (1e-4..=1.0 - 1e-4).contains(&b)).then_some(b)
     }
 
-    /// Newton did not converge (or would not in time): halve the step, with a fresh Jacobian
-    /// unless it is already from this point.
+    /// Newton did not converge (or would not in time): halve the step and remember where
+    /// it failed.
     fn radau_newton_failed(&mut self, ra: &mut RadauState, h: f64) -> Trial {
         self.h = 0.5 * h;
         self.last_rejected = true;
-        ra.need_jac = !ra.jac_current;
         ra.faccon = 1.0;
         ra.h_newton = 0.9 * h;
         Trial::Rejected
@@ -1536,11 +1533,11 @@ impl RadauState {
         let tab = RadauTableau::cached(RADAU_STAGES);
         let n = tab.s * d;
         let pairs = tab.pairs.len();
-        // Newton stops when its predicted remaining error is below 0.01 of the tolerance
+        // Newton stops when its predicted remaining error is below 0.005 of the tolerance
         // (tighter than `radau5`'s 0.03: the order-9 solution is far more accurate than the
-        // order-5 estimate says, and on the LuGre benchmark runs 0.03 let the Newton error
-        // dominate), and not below rounding
-        let fnewt = (10.0 * f64::EPSILON / opts.rtol.max(1e-300)).max(0.01);
+        // order-5 estimate says; on the LuGre benchmark runs 0.01–0.04 let the Newton error
+        // dominate and made the error erratic in the tolerance), and not below rounding
+        let fnewt = (10.0 * f64::EPSILON / opts.rtol.max(1e-300)).max(0.005);
         Self {
             z: vec![0.0; n],
             dense: vec![0.0; 8 * d],
@@ -1555,13 +1552,12 @@ impl RadauState {
             lu_c: vec![0.0; pairs * 4 * d * d],
             piv_c: vec![0; pairs * 2 * d],
             err: vec![0.0; d],
-            lu_h: f64::NAN,
-            need_jac: true,
-            jac_current: false,
             faccon: 1.0,
             fnewt,
             h_prev: 0.0,
             h_newton: f64::INFINITY,
+            shortened: false,
+            h_unshortened: 0.0,
             first: true,
             hacc: 0.0,
             erracc: 1.0,

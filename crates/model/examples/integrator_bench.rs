@@ -6,7 +6,7 @@
 //! ```
 //!
 //! Environment: `BENCH_RUNS` (timed runs, default 21), `BENCH_ONLY` (`Auto`, `Explicit`,
-//! `Rosenbrock` or `Explicit8`: only that method), `BENCH_NO_REF=1` (no reference run, errors
+//! `Rosenbrock`, `Explicit8` or `Radau`: only that method), `BENCH_NO_REF=1` (no reference run, errors
 //! NaN), for profiles and instruction counts; `BENCH_EXTRA=Explicit8@1e-9,Auto@1e-7` adds
 //! runs (method@tolerance).
 //!
@@ -172,11 +172,32 @@ fn main() -> std::io::Result<()> {
                 })
                 .unzip();
             wall.sort_by(f64::total_cmp);
+            // the same work as the jitcdde script (integration and samples every 0.5, no
+            // on-line summaries): `integrator::solve` on the LuGre system directly
+            let problem = integrator_problem(&p);
+            let iopts = integrator::Options {
+                rtol: tol,
+                atol: tol,
+                method: integrator_method(method),
+                ..integrator::Options::default()
+            };
+            let bare = integrator::solve(&problem, &iopts);
+            assert_eq!(bare.stats.steps, sim.steps, "same steps as simulate");
+            let (mut wall_bare, cpu_bare): (Vec<f64>, Vec<f64>) = (0..timed)
+                .map(|_| {
+                    let (t0, c0) = (Instant::now(), cpu_seconds());
+                    let s = integrator::solve(&problem, &iopts);
+                    std::hint::black_box(&s);
+                    (t0.elapsed().as_secs_f64(), cpu_seconds() - c0)
+                })
+                .unzip();
+            wall_bare.sort_by(f64::total_cmp);
+            let cpu_bare_mean = cpu_bare.iter().sum::<f64>() / timed as f64;
             // the scheduler accounts CPU time in ticks (4 ms here), so a single run's figure
             // is quantised: the mean over all runs is unbiased, a median is not
             let cpu_mean = cpu.iter().sum::<f64>() / timed as f64;
             println!(
-                "{name} {method:?} rtol=atol={tol:e}: method {} steps {} rejected {} rhs {} jac {} max|x err| {err:.3e} (t <= 100: {err100:.3e}; median of {} histories: {err_median:.3e}) median wall {:.2} ms mean cpu {:.2} ms; summary {:?}",
+                "{name} {method:?} rtol=atol={tol:e}: method {} steps {} rejected {} rhs {} jac {} max|x err| {err:.3e} (t <= 100: {err100:.3e}; median of {} histories: {err_median:.3e}) median wall {:.2} ms mean cpu {:.2} ms (integration and samples only: wall {:.2} ms cpu {:.2} ms); summary {:?}",
                 sim.method,
                 sim.steps,
                 sim.rejected,
@@ -185,6 +206,8 @@ fn main() -> std::io::Result<()> {
                 errs.len(),
                 wall.get(timed / 2).map_or(f64::NAN, |w| w * 1e3),
                 cpu_mean * 1e3,
+                wall_bare.get(timed / 2).map_or(f64::NAN, |w| w * 1e3),
+                cpu_bare_mean * 1e3,
                 sim.summary
             );
         }
@@ -234,6 +257,31 @@ fn stiffness_floor(name: &str, p: &Params, o: &SimulationOptions) {
         integral / 1000.0,
         floors.join(", ")
     );
+}
+
+/// The benchmark run as a bare `integrator` problem: the LuGre system, the history
+/// equilibrium + (0.01, 0, 0), samples every 0.5 on [0, 1000].
+fn integrator_problem(p: &Params) -> integrator::Problem<model::LuGre> {
+    let e = model::linearization::Linearization::new(p)
+        .expect("valid parameters")
+        .equilibrium();
+    let history = integrator::InitialFunction::Constant(vec![e.x + 0.01, e.u, e.z]);
+    let mut problem =
+        integrator::Problem::new(model::LuGre::new(*p).expect("valid"), 0.0, 1000.0, history);
+    problem.output_interval = Some(0.5);
+    problem
+}
+
+/// The integrator's name for a simulation method.
+fn integrator_method(m: Method) -> integrator::Method {
+    match m {
+        Method::Auto => integrator::Method::Auto,
+        Method::Explicit => integrator::Method::Explicit,
+        Method::Rosenbrock => integrator::Method::Rosenbrock,
+        Method::Explicit8 => integrator::Method::Explicit8,
+        Method::Auto8 => integrator::Method::Auto8,
+        Method::Radau => integrator::Method::Radau,
+    }
 }
 
 /// CPU time of this thread in seconds (first field of `/proc/thread-self/schedstat`, in ns);

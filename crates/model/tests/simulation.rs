@@ -495,3 +495,47 @@ fn history_span_covers_a_longer_next_delay() {
     );
     assert!(err(&a) < err(&b), "long {} vs short {}", err(&a), err(&b));
 }
+
+/// Radau (which ends its steps on the kinks of |vr|, 2 per stick-slip cycle) against a
+/// Dormand–Prince run at rtol = atol = 1e-12 over 100 time units of the stick-slip benchmark
+/// case (kc1 = 2, vb = 0.18): the sampled positions agree to 1e-7 at rtol = atol = 1e-8 (1.6e-8
+/// measured) in a fifth of the reference's steps.
+#[test]
+fn radau_through_stick_slip_matches_a_tight_reference() {
+    let p = Params {
+        kc1: 2.0,
+        vb: 0.18,
+        ..Params::paper()
+    };
+    let opts = |method, tol| SimulationOptions {
+        t_end: 100.0,
+        settle: 50.0,
+        rtol: tol,
+        atol: tol,
+        method,
+        output_interval: Some(0.5),
+        ..SimulationOptions::default()
+    };
+    let reference = simulate(&p, &[], &opts(Method::Explicit, 1e-12));
+    let sim = simulate(&p, &[], &opts(Method::Radau, 1e-8));
+    assert!(sim.status.is_ok() && reference.status.is_ok());
+    assert!(sim.summary.stick, "{:?}", sim.summary);
+    assert_eq!(sim.method, "radau");
+    let err = sim
+        .timeseries
+        .iter()
+        .zip(&reference.timeseries)
+        .map(|(a, b)| (a[1] - b[1]).abs())
+        .fold(0.0, f64::max);
+    eprintln!(
+        "radau 1e-8: {} steps, {} rhs, max |x err| {err:e}",
+        sim.steps, sim.rhs_evals
+    );
+    assert!(err < 1e-7, "{err:e}");
+    assert!(
+        sim.steps * 5 < reference.steps,
+        "{} vs {}",
+        sim.steps,
+        reference.steps
+    );
+}
