@@ -1414,6 +1414,16 @@ impl<S: DelaySystem> Integrator<S> {
     fn radau_kink(&mut self, ra: &RadauState, h: f64, predicted: bool) -> Option<f64> {
         let (d, t, s) = (self.d, self.t, ra.tab.s);
         let sig0 = self.sys.switching(t, &self.y)?;
+        if predicted {
+            // the prediction only needs to catch the common case, a sign change between the
+            // ends (the check after Newton looks at every node)
+            for q in 0..d {
+                self.ytmp[q] = self.y[q] + ra.z[(s - 1) * d + q];
+            }
+            if sig0 * self.sys.switching(t + h, &self.ytmp)? >= 0.0 {
+                return None;
+            }
+        }
         let mut lo = (0.0, sig0);
         let mut bracket = None;
         for i in 0..s {

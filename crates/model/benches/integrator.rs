@@ -1,5 +1,5 @@
 //! Wall time of the two 1000-time-unit LuGre runs of `docs/perf/integrator.md` at
-//! rtol = atol = 1e-8 (t1 = 0.75, paper parameters otherwise, history = equilibrium +
+//! rtol = atol = 1e-8 (Radau also at 3e-7) (t1 = 0.75, paper parameters otherwise, history = equilibrium +
 //! (0.01, 0, 0), samples every 0.5, summaries over [500, 1000]):
 //! (kc1 = 2, vb = 0.18) stick-slip and (kc1 = 9, vb = 0.1) small pure-slip cycle.
 //! Errors and work counts come from `cargo run --release -p model --example integrator_bench`.
@@ -23,22 +23,25 @@ fn bench(c: &mut Criterion) {
             vb,
             ..Params::paper()
         };
-        for method in [
-            Method::Auto,
-            Method::Explicit,
-            Method::Explicit8,
-            Method::Auto8,
+        for (method, tol) in [
+            (Method::Auto, 1e-8),
+            (Method::Explicit, 1e-8),
+            (Method::Explicit8, 1e-8),
+            (Method::Auto8, 1e-8),
+            (Method::Radau, 1e-8),
+            // the tolerance at which Radau meets jitcdde's error at 1e-8 on both runs
+            (Method::Radau, 3e-7),
         ] {
             let opts = SimulationOptions {
                 t_end: 1000.0,
                 settle: 500.0,
-                rtol: 1e-8,
-                atol: 1e-8,
+                rtol: tol,
+                atol: tol,
                 method,
                 output_interval: Some(0.5),
                 ..SimulationOptions::default()
             };
-            g.bench_function(format!("{name}/{method:?}"), |b| {
+            g.bench_function(format!("{name}/{method:?}@{tol:e}"), |b| {
                 b.iter(|| black_box(simulate(black_box(&p), &[], &opts)))
             });
         }

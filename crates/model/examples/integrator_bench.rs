@@ -13,7 +13,8 @@
 //! For each case (kc1 = 2, vb = 0.18: stick-slip; kc1 = 9, vb = 0.1: small pure-slip cycle;
 //! t1 = 0.75, paper parameters otherwise; history = equilibrium + (0.01, 0, 0)) it integrates
 //! [0, 1000] at rtol = atol = 1e-12 (reference, written to `out_dir/reference_<case>.csv` as
-//! t, x, u, z every 0.5) and at rtol = atol = 1e-8 (and 3e-9), and prints steps, RHS evaluations, the
+//! t, x, u, z every 0.5) and at rtol = atol = 1e-8 (and 3e-9; Radau also at 1e-6 and 3e-7),
+//! and prints steps, RHS evaluations, the
 //! max error of x over the samples with t ≥ 1 (as the jitcdde script), the median wall time
 //! of 21 runs and the mean of the thread's CPU time over them (`/proc/thread-self/schedstat`,
 //! robust when other jobs share the machine; tick-quantised per run, hence the mean).
@@ -130,6 +131,9 @@ fn main() -> std::io::Result<()> {
             (Method::Explicit8, 1e-8),
             (Method::Auto, 3e-9),
             (Method::Explicit, 3e-9),
+            (Method::Radau, 1e-8),
+            (Method::Radau, 1e-6),
+            (Method::Radau, 3e-7),
         ];
         runs.extend(extra);
         for (method, tol) in runs {
