@@ -123,7 +123,7 @@ pub struct Stats {
     pub rhs_evals: u64,
     /// Jacobian evaluations.
     pub jac_evals: u64,
-    /// LU factorisations.
+    /// LU factorisations (Radau: one per trial for all its blocks, LU or explicit inverses).
     pub lu_decompositions: u64,
     /// Accepted Dormand–Prince steps.
     pub explicit_steps: u64,

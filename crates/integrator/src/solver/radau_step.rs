@@ -70,9 +70,10 @@ impl<S: DelaySystem> Integrator<S> {
     /// `s` stages): simplified Newton on `(I − h A ⊗ J) Δz = −z + h (A ⊗ I) F(z)` from the
     /// extrapolated previous collocation polynomial, at most [`RADAU_MAXIT`] iterations with
     /// the convergence-rate test; error `(I − h γ0 J)^{−1} (γ0 h f0 + Σ e_j z_j)`, predictive
-    /// (Gustafsson) control with exponent `1/(s + 1)`; the Jacobian and the LU are kept while
-    /// Newton converges fast and `h` changes by less than 20 %. Same contract as
-    /// [`Self::rosenbrock_step`].
+    /// (Gustafsson) control with exponent `1/(s + 1)`. The Jacobian (at the predicted middle
+    /// stage) and the block factorisations are new in every trial; a trial that would
+    /// straddle a zero of the switching function is shortened to end just past it. Same
+    /// contract as [`Self::rosenbrock_step`].
     pub(super) fn radau_step(&mut self, h: f64) -> Trial {
         let mut ra = self
             .radau
