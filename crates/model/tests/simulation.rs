@@ -539,3 +539,73 @@ fn radau_through_stick_slip_matches_a_tight_reference() {
         reference.steps
     );
 }
+
+/// Radau against a tight `Auto` run on 40 random parameter sets over wide ranges (σ0 from 10
+/// to 1e5, kc1 from −3 to 12, t1 from 0.05 to 4, …): where both finish (blow-ups end both
+/// with a failure status), the positions over t ≤ 20 agree to 1e-5 relative (the worst of 200
+/// such cases was 1.7e-7 when this test was written).
+#[test]
+fn radau_agrees_with_auto_on_random_parameters() {
+    let mut seed: u64 = 12345;
+    let mut rnd = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let (mut compared, mut both_failed) = (0, 0);
+    for _ in 0..40 {
+        let p = Params {
+            kc1: -3.0 + 15.0 * rnd(),
+            t1: 0.05 + 4.0 * rnd(),
+            vb: 0.01 + 0.8 * rnd(),
+            n0: 0.3 + 2.0 * rnd(),
+            xi: 0.3 * rnd(),
+            sigma0: 10f64.powf(1.0 + 4.0 * rnd()),
+            sigma1: 20.0 * rnd(),
+            sigma2: 0.2 * rnd(),
+            mu_s: 0.2 + 0.4 * rnd(),
+            mu_k: 0.05 + 0.15 * rnd(),
+            vs: 0.02 + 0.4 * rnd(),
+        };
+        if p.validate().is_err() {
+            continue;
+        }
+        let opts = |method, tol: f64| SimulationOptions {
+            t_end: 20.0,
+            settle: 10.0,
+            rtol: tol,
+            atol: tol * 1e-2,
+            method,
+            output_interval: Some(0.5),
+            max_steps: 200_000,
+            ..SimulationOptions::default()
+        };
+        let radau = simulate(&p, &[], &opts(Method::Radau, 1e-8));
+        let auto = simulate(&p, &[], &opts(Method::Auto, 1e-10));
+        match (radau.status.is_ok(), auto.status.is_ok()) {
+            (true, true) => {}
+            (false, false) => {
+                both_failed += 1;
+                continue;
+            }
+            _ => panic!("radau {} vs auto {} at {p:?}", radau.status, auto.status),
+        }
+        let scale = auto
+            .timeseries
+            .iter()
+            .map(|x| x[1].abs())
+            .fold(1e-3, f64::max);
+        let err = radau
+            .timeseries
+            .iter()
+            .zip(&auto.timeseries)
+            .map(|(a, b)| (a[1] - b[1]).abs())
+            .fold(0.0, f64::max)
+            / scale;
+        assert!(err < 1e-5, "relative error {err:e} at {p:?}");
+        compared += 1;
+    }
+    eprintln!("compared {compared}, both failed {both_failed}");
+    assert!(compared >= 30, "{compared} compared");
+}
