@@ -609,3 +609,49 @@ fn radau_agrees_with_auto_on_random_parameters() {
     eprintln!("compared {compared}, both failed {both_failed}");
     assert!(compared >= 30, "{compared} compared");
 }
+
+/// A parameter set (kc1 < 0) whose solution blows up in finite time near τ = 59.4096: Radau
+/// reports the failure there, like Auto, within a few thousand steps. (Its iteration matrix
+/// turns singular on the way, γ̂/h meeting a positive eigenvalue of J; that once cost a
+/// tenfold step cut per trial and a run through the whole step budget.)
+#[test]
+fn radau_reports_a_finite_time_blow_up_quickly() {
+    let p = Params {
+        kc1: -2.355045228134244,
+        t1: 3.0159931644248217,
+        vb: 0.7563492914615535,
+        n0: 1.3330847999762538,
+        xi: 0.22572596338551093,
+        sigma0: 13.160787130943298,
+        sigma1: 18.337611171635466,
+        sigma2: 0.1065632704824917,
+        mu_s: 0.23153852927234447,
+        mu_k: 0.19091330148175367,
+        vs: 0.3368846328029109,
+    };
+    let opts = |method| SimulationOptions {
+        t_end: 60.0,
+        settle: 30.0,
+        rtol: 1e-8,
+        atol: 1e-10,
+        method,
+        ..SimulationOptions::default()
+    };
+    let radau = simulate(&p, &[], &opts(Method::Radau));
+    let auto = simulate(&p, &[], &opts(Method::Auto));
+    let end = |s: &model::simulation::Simulation| match s.status {
+        dde::Status::StepTooSmall { t, .. } | dde::Status::NotFinite { t } => t,
+        ref other => panic!("expected a blow-up, got {other}"),
+    };
+    let (tr, ta) = (end(&radau), end(&auto));
+    eprintln!(
+        "radau {} at {tr} after {} steps, auto at {ta}",
+        radau.status, radau.steps
+    );
+    assert!((tr - ta).abs() < 1e-3, "{tr} vs {ta}");
+    assert!(
+        radau.steps + radau.rejected < 20_000,
+        "{} steps",
+        radau.steps
+    );
+}

@@ -31,6 +31,8 @@ pub(super) struct RadauState {
     /// LU of `γ̂/h I − J` (also the error filter) and its pivots.
     lu_r: Vec<f64>,
     piv_r: Vec<usize>,
+    /// The explicit 3 × 3 inverses below are in use for this trial.
+    explicit: bool,
     /// For d = 3: the inverses of `γ̂/h I − J` and (as re, im) of each `(α + iβ)/h I − J`.
     inv_r: [f64; 9],
     inv_c: Vec<([f64; 9], [f64; 9])>,
@@ -162,15 +164,15 @@ impl<S: DelaySystem> Integrator<S> {
                     ra.lu_r[r * d + q] = diag - self.jx[r * d + q];
                 }
             }
-            let mut ok = if d == 3 {
-                // explicit inverses of the 3 × 3 blocks (solves become nine multiply-adds)
-                radau_inverses3(&self.jx, h, ra.tab, &mut ra.inv_r, &mut ra.inv_c)
-            } else {
-                factor_small(d, &mut ra.lu_r, &mut ra.piv_r)
-            };
+            // d = 3: explicit inverses of the 3 × 3 blocks (solves become nine multiply-adds),
+            // unless one is nearly singular (γ̂/h or α + iβ over h close to an eigenvalue of J,
+            // e.g. in a blow-up): then LU with pivoting, as for other dimensions
+            ra.explicit =
+                d == 3 && radau_inverses3(&self.jx, h, ra.tab, &mut ra.inv_r, &mut ra.inv_c);
+            let mut ok = ra.explicit || factor_small(d, &mut ra.lu_r, &mut ra.piv_r);
             let (d2, m2) = (2 * d, 4 * d * d);
             for (p, &(al, be)) in ra.tab.pairs.iter().enumerate() {
-                if d == 3 {
+                if ra.explicit {
                     break;
                 }
                 let m = &mut ra.lu_c[p * m2..(p + 1) * m2];
@@ -189,7 +191,10 @@ impl<S: DelaySystem> Integrator<S> {
             }
             self.stats.lu_decompositions += 1;
             if !ok {
-                return Trial::NotFinite;
+                // a singular iteration matrix: a smaller step moves h/γ̂ off the eigenvalue
+                self.h = 0.5 * h;
+                self.last_rejected = true;
+                return Trial::Rejected;
             }
         }
         // simplified Newton, block-diagonalised by T (Λ = T⁻¹ A⁻¹ T):
@@ -251,7 +256,7 @@ impl<S: DelaySystem> Integrator<S> {
                     rp[kk * d + q] = acc;
                 }
             }
-            if d == 3 {
+            if ra.explicit {
                 let m = &ra.inv_r;
                 let b: [f64; 3] = [rp[0], rp[1], rp[2]];
                 for r in 0..3 {
@@ -353,7 +358,7 @@ impl<S: DelaySystem> Integrator<S> {
                 }
                 ra.err[q] = acc * ghh;
             }
-            if d == 3 {
+            if ra.explicit {
                 let b: [f64; 3] = [ra.err[0], ra.err[1], ra.err[2]];
                 for r in 0..3 {
                     let m = &ra.inv_r[r * 3..r * 3 + 3];
@@ -404,12 +409,11 @@ impl<S: DelaySystem> Integrator<S> {
             if self.last_rejected {
                 hnew = hnew.min(h);
             }
-            // where Newton failed, approach that step size again only slowly (10 % per
-            // step that converged in ≤ 3 iterations): fewer failed trials at large steps
+            // where Newton failed, approach that step size again only slowly (10 % per step
+            // that converged in ≤ 3 iterations, 2 % per slower one, so the cap cannot ratchet
+            // down for good where Newton is always slow): fewer failed trials at large steps
             hnew = hnew.min(ra.h_newton);
-            if iterations <= 3 {
-                ra.h_newton *= 1.1;
-            }
+            ra.h_newton *= if iterations <= 3 { 1.1 } else { 1.02 };
             self.last_rejected = false;
             // a step shortened to land on a kink says nothing about the step size after it:
             // continue with the size proposed before the shortening (if not larger)
@@ -526,6 +530,7 @@ impl RadauState {
             inv_sc: vec![0.0; d],
             lu_r: vec![0.0; d * d],
             piv_r: vec![0; d],
+            explicit: false,
             inv_r: [0.0; 9],
             inv_c: vec![([0.0; 9], [0.0; 9]); pairs],
             lu_c: vec![0.0; pairs * 4 * d * d],
