@@ -70,8 +70,9 @@ pub(crate) fn lu_solve<const N: usize>(n: usize, lu: &[f64], piv: &[usize], b: &
 }
 
 /// The inverse of the real 3 × 3 matrix `m` (row-major) by the adjugate; `None` if the
-/// determinant is zero or not finite, or small against the entries (relative 1e-13), where
-/// the adjugate formula loses its accuracy.
+/// determinant is not finite or below 1e-12 of Hadamard's bound `∏ ‖row_i‖` (a scale-
+/// invariant test: the matrix is then numerically singular for the adjugate formula, and
+/// callers fall back to LU with pivoting).
 #[inline]
 pub(crate) fn inverse3(m: &[f64; 9]) -> Option<[f64; 9]> {
     let c = [
@@ -80,8 +81,8 @@ pub(crate) fn inverse3(m: &[f64; 9]) -> Option<[f64; 9]> {
         m[3] * m[7] - m[4] * m[6],
     ];
     let det = m[0] * c[0] + m[1] * c[1] + m[2] * c[2];
-    let scale = m.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    if !(det.is_finite() && det.abs() > 1e-13 * scale * scale * scale) {
+    let row = |i: usize| (m[3 * i].powi(2) + m[3 * i + 1].powi(2) + m[3 * i + 2].powi(2)).sqrt();
+    if !(det.is_finite() && det.abs() > 1e-12 * row(0) * row(1) * row(2)) {
         return None;
     }
     let r = 1.0 / det;
@@ -133,13 +134,14 @@ pub(crate) fn inverse3_complex(re: &[f64; 9], im: &[f64; 9]) -> Option<([f64; 9]
         let t = [cmul(m[0], adj[0]), cmul(m[1], adj[3]), cmul(m[2], adj[6])];
         (t[0].0 + t[1].0 + t[2].0, t[0].1 + t[1].1 + t[2].1)
     };
-    // max(|re|, |im|) is within √2 of the modulus: good enough for the singularity guard
-    let scale = m
-        .iter()
-        .fold(0.0f64, |a, v| a.max(v.0.abs()).max(v.1.abs()));
+    // Hadamard's bound as in [`inverse3`], compared in squares
+    let row2 = |i: usize| {
+        (0..3)
+            .map(|j| m[3 * i + j].0.powi(2) + m[3 * i + j].1.powi(2))
+            .sum::<f64>()
+    };
     let dn2 = det.0 * det.0 + det.1 * det.1;
-    let s3 = scale * scale * scale;
-    if !(dn2.is_finite() && dn2 > 1e-26 * s3 * s3) {
+    if !(dn2.is_finite() && dn2 > 1e-24 * row2(0) * row2(1) * row2(2)) {
         return None;
     }
     let r = (det.0 / dn2, -det.1 / dn2);
@@ -199,6 +201,25 @@ mod tests {
                     prop_assert!((x[r + 3] - ii[r * 3 + j]).abs() < 1e-11);
                 }
             }
+        }
+    }
+
+    /// Badly scaled but well-conditioned matrices (rows of very different size, as in
+    /// `γ̂/h I − J` with a stiff and a slow mode) are inverted, not reported singular.
+    #[test]
+    fn explicit_inverses_accept_badly_scaled_matrices() {
+        for big in [1e4, 1e8, 1e12] {
+            let a = [big, 1.0, 0.0, 0.5, 1.0, 0.2, 0.0, 0.1, 1e-3];
+            let inv = inverse3(&a).expect("well conditioned after row scaling");
+            for i in 0..3 {
+                for j in 0..3 {
+                    let v: f64 = (0..3).map(|k| a[i * 3 + k] * inv[k * 3 + j]).sum();
+                    let want = if i == j { 1.0 } else { 0.0 };
+                    assert!((v - want).abs() < 1e-9, "big {big}: {v}");
+                }
+            }
+            let im = [0.0, 0.0, 0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 2e-3];
+            assert!(inverse3_complex(&a, &im).is_some(), "big {big}");
         }
     }
 

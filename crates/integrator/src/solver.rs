@@ -301,6 +301,8 @@ pub struct Integrator<S: DelaySystem> {
     dfdt: Vec<f64>,
     /// Radau IIA state (only with [`Method::Radau`]).
     radau: Option<Box<RadauState>>,
+    /// `h` was set to end a step exactly at a point (just past a kink): not to be stretched.
+    h_exact: bool,
 }
 
 impl<S: DelaySystem> Integrator<S> {
@@ -354,6 +356,7 @@ impl<S: DelaySystem> Integrator<S> {
             piv: vec![0; d],
             dfdt: vec![0.0; d],
             radau: (opts.method == Method::Radau).then(|| Box::new(RadauState::new(d, &opts))),
+            h_exact: false,
             sys,
             opts,
         };
@@ -398,6 +401,9 @@ impl<S: DelaySystem> Integrator<S> {
         self.iasti = 0;
         self.nonsti = 0;
         self.ro_first = true;
+        if let Some(ra) = self.radau.as_mut() {
+            ra.restart();
+        }
         let t = self.t;
         self.add_discontinuity(t);
     }
@@ -595,7 +601,13 @@ impl<S: DelaySystem> Integrator<S> {
             let cap = self.opts.h_max.min(self.tau_min);
             let mut h = self.h.min(cap);
             let rem = stop - self.t;
-            let hit = rem <= 1.1 * h && rem <= cap;
+            // a step size set to land on a kink is exact: stretching it to a stop within 10 %
+            // would put the kink back inside the step (and repeat the same trial forever)
+            let hit = if std::mem::take(&mut self.h_exact) {
+                rem <= h
+            } else {
+                rem <= 1.1 * h && rem <= cap
+            };
             if hit {
                 h = rem;
             }

@@ -4,7 +4,7 @@
 mod common;
 
 use common::scalar;
-use dde::{LinearDde, Matrix, Status};
+use dde::{DelaySystem, LinearDde, Matrix, Status};
 use integrator::{InitialFunction, Integrator, Method, Options, Problem, solve};
 use num_complex_free::lambert_rightmost;
 
@@ -405,4 +405,84 @@ fn fixed_dimension_and_generic_steppers_agree() {
             }
         }
     }
+}
+
+/// `x' = −x(t − 1) + |t − k|` with the switching function `t − k`: for kinks anywhere in
+/// the last tenth before the breakpoint t = 1 (where the step to the breakpoint would be
+/// stretched), Radau lands on the kink and goes on (once it retried the same trial until the
+/// step budget ran out).
+#[test]
+fn radau_kinks_just_before_a_breakpoint_are_landed_on() {
+    #[derive(Clone)]
+    struct KinkAt(f64);
+    impl DelaySystem for KinkAt {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn delays(&self) -> &[f64] {
+            &[1.0]
+        }
+        fn rhs(&self, t: f64, _x: &[f64], xd: &[f64], dx: &mut [f64]) {
+            dx[0] = -xd[0] + (t - self.0).abs();
+        }
+        fn jacobians(&self, _t: f64, _x: &[f64], _xd: &[f64], jx: &mut [f64], jd: &mut [f64]) {
+            jx[0] = 0.0;
+            jd[0] = -1.0;
+        }
+        fn switching(&self, t: f64, _x: &[f64]) -> Option<f64> {
+            Some(t - self.0)
+        }
+    }
+    for i in 0..100 {
+        let k = 0.9 + 0.001 * i as f64;
+        let o = Options {
+            method: Method::Radau,
+            max_steps: 5000,
+            ..Options::default()
+        };
+        let mut it = Integrator::new(KinkAt(k), 0.0, InitialFunction::Constant(vec![1.0]), o);
+        // on [0, 1] x' = −1 + |t − k|, so x(1) = (k² + (1 − k)²)/2 (t = 1 is a breakpoint:
+        // a step ends there)
+        let mut x1 = f64::NAN;
+        let st = it.advance_to(3.0, &mut |s| {
+            if s.t == 1.0 {
+                x1 = s.y[0];
+            }
+        });
+        assert_eq!(st, Status::Ok, "kink at {k}: {:?}", it.stats());
+        assert!(it.stats().steps < 200, "kink at {k}: {:?}", it.stats());
+        let exact = (k * k + (1.0 - k) * (1.0 - k)) / 2.0;
+        assert!((x1 - exact).abs() < 1e-8, "kink at {k}: {x1} vs {exact}");
+    }
+}
+
+/// A stiff and a slow mode (`x0' = −1e8 x0`, `x1' = −x1`, other components constant): with
+/// d = 3 (explicit 3 × 3 block inverses) Radau needs about the work it needs with d = 2 or 4
+/// (LU): the badly scaled iteration matrix is not taken for singular (once it was, and each
+/// such trial cut the step tenfold).
+#[test]
+fn radau_explicit_inverses_do_not_fail_on_badly_scaled_jacobians() {
+    let run = |d: usize| {
+        let mut a = vec![vec![0.0; d]; d];
+        a[0][0] = -1e8;
+        a[1][1] = -1.0;
+        let rows: Vec<&[f64]> = a.iter().map(|r| r.as_slice()).collect();
+        // both modes decay from 1 to the equilibrium 0
+        // a long (ineffective) delay, so that steps are not capped at 1
+        let sys =
+            LinearDde::new(Matrix::from_rows(&rows), vec![(200.0, Matrix::zeros(d))]).unwrap();
+        let p = Problem::new(sys, 0.0, 100.0, InitialFunction::Constant(vec![1.0; d]));
+        let o = Options {
+            method: Method::Radau,
+            rtol: 1e-6,
+            atol: 1e-6,
+            ..Options::default()
+        };
+        let sol = solve(&p, &o);
+        assert_eq!(sol.status, Status::Ok, "d = {d}");
+        sol.stats.steps + sol.stats.rejected
+    };
+    let (w2, w3, w4) = (run(2), run(3), run(4));
+    eprintln!("trials: d = 2 {w2}, d = 3 {w3}, d = 4 {w4}");
+    assert!(w3 <= 2 * w2.max(w4), "{w3} vs {w2} / {w4}");
 }

@@ -127,6 +127,7 @@ impl<S: DelaySystem> Integrator<S> {
             ra.h_unshortened = ra.h_unshortened.max(h);
             self.stats.kinks += 1;
             self.h = theta * h;
+            self.h_exact = true;
             return Trial::Shortened;
         }
         // the delayed arguments of the stages lie in the computed solution (h ≤ τ_min): the
@@ -341,6 +342,7 @@ impl<S: DelaySystem> Integrator<S> {
             ra.h_unshortened = ra.h_unshortened.max(h);
             self.stats.kinks += 1;
             self.h = theta * h;
+            self.h_exact = true;
             return Trial::Rejected;
         }
         // solution (stiffly accurate) and the filtered error estimate
@@ -418,7 +420,7 @@ impl<S: DelaySystem> Integrator<S> {
             // a step shortened to land on a kink says nothing about the step size after it:
             // continue with the size proposed before the shortening (if not larger)
             if ra.h_unshortened > h {
-                hnew = hnew.max(ra.h_unshortened.min(hnew * 8.0));
+                hnew = hnew.max(ra.h_unshortened.min(hnew * 8.0)).min(ra.h_newton);
             }
             ra.h_unshortened = 0.0;
             ra.shortened = false;
@@ -512,6 +514,17 @@ impl<S: DelaySystem> Integrator<S> {
 }
 
 impl RadauState {
+    /// Forget the controller and Newton memory and the previous polynomial (a new system
+    /// from a parameter switch: its derivative jumps, the old polynomial predicts nothing).
+    pub(super) fn restart(&mut self) {
+        self.first = true;
+        self.faccon = 1.0;
+        self.h_prev = 0.0;
+        self.h_newton = f64::INFINITY;
+        self.shortened = false;
+        self.h_unshortened = 0.0;
+    }
+
     pub(super) fn new(d: usize, opts: &Options) -> Self {
         let tab = RadauTableau::cached(RADAU_STAGES);
         let n = tab.s * d;
