@@ -17,9 +17,9 @@
 //!   L-stable, stiffly accurate; Hairer's `radau`): simplified Newton with the analytic
 //!   Jacobian, split by the real block diagonalisation of `A⁻¹` into one real and two complex
 //!   `d × d` systems; the degree-5 collocation polynomial is the history. Its steps end just
-//!   past the zeros of [`dde::DelaySystem::switching`] (kinks of `f`, LuGre: `vr = 0`). The
-//!   fastest of the methods on long LuGre runs at tolerances from 1e-6 to 1e-10, stiff or not
-//!   (docs/perf/integrator.md).
+//!   past the zeros of [`dde::DelaySystem::switching`] (kinks of `f`, LuGre: `vr = 0`). On
+//!   the 1000-unit LuGre benchmark runs the fastest of the methods at equal error, at
+//!   tolerances from 1e-4 to 1e-10 (docs/perf/integrator.md).
 //!
 //! Steps are limited to the smallest delay, so stages never reach into the unknown part of
 //! the solution; the history is a ring buffer over `[t − τmax, t]`; the derivative jumps at
