@@ -269,3 +269,47 @@ fn narrow_hysteresis_window_at_kc1_5() {
         "vb 0.175 above the fold: up {u}, down {d}"
     );
 }
+
+/// `method = "radau"` through the CLI: the same four simulations as with the default method
+/// (stick-slip at kc1 = 0, 2; pure slip at 4.2; decay at 9, t1 = 0.75, vb = 0.18) give the
+/// same classification and amplitudes and periods within 1e-4, with `method` = "radau" in
+/// every row.
+#[test]
+fn radau_sweep_matches_the_default_method() {
+    let config = |method: &str| {
+        format!(
+            "kind = \"simulate\"\n[params]\nt1 = 0.75\nvb = 0.18\n[grid]\nkc1 = [0, 2, 4.2, 9]\n\
+             [simulate]\nt_end = 300.0\nsettle = 200.0\nrtol = 1e-8\natol = 1e-10\n\
+             method = \"{method}\"\n"
+        )
+    };
+    let radau = run("simulate-radau", &config("radau"));
+    let auto = run("simulate-auto", &config("auto"));
+    let cols = [
+        "status",
+        "stick",
+        "decayed",
+        "amplitude",
+        "period",
+        "method",
+    ];
+    let (r, a) = (cols.map(|c| radau.col(c)), cols.map(|c| auto.col(c)));
+    assert_eq!(radau.rows.len(), 4);
+    for (x, y) in radau.rows.iter().zip(&auto.rows) {
+        assert_eq!((&x[r[0]], &y[a[0]]), (&"ok".to_string(), &"ok".to_string()));
+        assert_eq!(x[r[5]], "radau");
+        assert_eq!((&x[r[1]], &x[r[2]]), (&y[a[1]], &y[a[2]]), "{x:?} vs {y:?}");
+        for k in [3, 4] {
+            let (u, v) = (x[r[k]].parse::<f64>(), y[a[k]].parse::<f64>());
+            if let (Ok(u), Ok(v)) = (u, v) {
+                assert!(
+                    (u - v).abs() <= 1e-4 * v.abs().max(1e-3),
+                    "{}: {u} vs {v}",
+                    cols[k]
+                );
+            } else {
+                assert_eq!(x[r[k]], y[a[k]], "{}", cols[k]);
+            }
+        }
+    }
+}
