@@ -182,7 +182,7 @@ fn main() -> std::io::Result<()> {
             let iopts = integrator::Options {
                 rtol: tol,
                 atol: tol,
-                method: integrator_method(method),
+                method: method.into(),
                 ..integrator::Options::default()
             };
             let bare = integrator::solve(&problem, &iopts);
@@ -274,18 +274,6 @@ fn integrator_problem(p: &Params) -> integrator::Problem<model::LuGre> {
         integrator::Problem::new(model::LuGre::new(*p).expect("valid"), 0.0, 1000.0, history);
     problem.output_interval = Some(0.5);
     problem
-}
-
-/// The integrator's name for a simulation method.
-fn integrator_method(m: Method) -> integrator::Method {
-    match m {
-        Method::Auto => integrator::Method::Auto,
-        Method::Explicit => integrator::Method::Explicit,
-        Method::Rosenbrock => integrator::Method::Rosenbrock,
-        Method::Explicit8 => integrator::Method::Explicit8,
-        Method::Auto8 => integrator::Method::Auto8,
-        Method::Radau => integrator::Method::Radau,
-    }
 }
 
 /// CPU time of this thread in seconds (first field of `/proc/thread-self/schedstat`, in ns);

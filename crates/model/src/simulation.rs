@@ -32,6 +32,19 @@ pub enum Method {
     Radau,
 }
 
+impl From<Method> for integrator::Method {
+    fn from(m: Method) -> Self {
+        match m {
+            Method::Auto => integrator::Method::Auto,
+            Method::Explicit => integrator::Method::Explicit,
+            Method::Rosenbrock => integrator::Method::Rosenbrock,
+            Method::Explicit8 => integrator::Method::Explicit8,
+            Method::Auto8 => integrator::Method::Auto8,
+            Method::Radau => integrator::Method::Radau,
+        }
+    }
+}
+
 /// One change of the parameter schedule: from time `t` on, parameter `name` takes `value`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ScheduleChange {
@@ -765,14 +778,7 @@ pub fn simulate(p: &Params, schedule: &[ScheduleChange], opts: &SimulationOption
     let iopts = Options {
         rtol: opts.rtol,
         atol: opts.atol,
-        method: match opts.method {
-            Method::Auto => integrator::Method::Auto,
-            Method::Explicit => integrator::Method::Explicit,
-            Method::Rosenbrock => integrator::Method::Rosenbrock,
-            Method::Explicit8 => integrator::Method::Explicit8,
-            Method::Auto8 => integrator::Method::Auto8,
-            Method::Radau => integrator::Method::Radau,
-        },
+        method: opts.method.into(),
         max_steps: opts.max_steps,
         history_span: span,
         ..Options::default()
