@@ -542,8 +542,8 @@ fn radau_through_stick_slip_matches_a_tight_reference() {
 
 /// Radau against a tight `Auto` run on 40 random parameter sets over wide ranges (σ0 from 10
 /// to 1e5, kc1 from −3 to 12, t1 from 0.05 to 4, …): where both finish (blow-ups end both
-/// with a failure status), the positions over t ≤ 20 agree to 1e-5 relative (the worst of 200
-/// such cases was 1.7e-7 when this test was written).
+/// with a failure status), the positions over t ≤ 20 agree to 1e-6 relative (worst of these 40
+/// when this test was written: 9.3e-8; of 200 in a wider scan: 1.7e-7).
 #[test]
 fn radau_agrees_with_auto_on_random_parameters() {
     let mut seed: u64 = 12345;
@@ -553,7 +553,7 @@ fn radau_agrees_with_auto_on_random_parameters() {
         seed ^= seed << 17;
         (seed >> 11) as f64 / (1u64 << 53) as f64
     };
-    let (mut compared, mut both_failed) = (0, 0);
+    let (mut compared, mut both_failed, mut worst) = (0, 0, 0.0f64);
     for _ in 0..40 {
         let p = Params {
             kc1: -3.0 + 15.0 * rnd(),
@@ -603,10 +603,11 @@ fn radau_agrees_with_auto_on_random_parameters() {
             .map(|(a, b)| (a[1] - b[1]).abs())
             .fold(0.0, f64::max)
             / scale;
-        assert!(err < 1e-5, "relative error {err:e} at {p:?}");
+        assert!(err < 1e-6, "relative error {err:e} at {p:?}");
+        worst = worst.max(err);
         compared += 1;
     }
-    eprintln!("compared {compared}, both failed {both_failed}");
+    eprintln!("compared {compared}, both failed {both_failed}, worst {worst:e}");
     assert!(compared >= 30, "{compared} compared");
 }
 
