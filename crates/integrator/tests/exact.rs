@@ -212,7 +212,7 @@ fn radau_on_a_stiff_linear_dde_is_accurate_at_large_steps() {
         20f64.sin()
     );
     eprintln!("{:?}", sol.stats);
-    assert!(sol.stats.steps < 400, "{:?}", sol.stats);
+    assert!(sol.stats.steps < 150, "{:?}", sol.stats);
 }
 
 /// `u'' = −u` (u = cos t) and `y' = |u|`: the right-hand side has a kink wherever u = 0, and
