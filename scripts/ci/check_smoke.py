@@ -14,7 +14,8 @@ import pyarrow.parquet as pq
 
 PARAMS = ["kc1", "t1", "vb", "n0", "xi", "sigma0", "sigma1", "sigma2", "mu_s", "mu_k", "vs"]
 STATUSES = {"ok", "invalid_param", "invalid_option", "no_convergence", "not_implemented",
-            "max_steps", "step_too_small", "not_finite", "skipped", "panic"}
+            "max_steps", "step_too_small", "not_finite", "skipped", "panic", "no_hopf_point",
+            "hopf_search_failed", "normal_form_failed", "singular"}
 # kind -> (jobs, rows per job or None for "at least one", kind columns)
 EXPECTED = {
     "eigen": (12, 1, ["re1", "im1", "re2", "im2", "n_unstable", "stable", "nodes", "residual"]),
@@ -23,6 +24,8 @@ EXPECTED = {
     "simulate": (2, 1, ["amplitude", "x_max", "x_min", "u_max", "u_min", "period", "stick",
                         "stick_fraction", "decayed", "method", "steps"]),
     "continuation": (2, 6, ["amplitude", "direction", "step"]),
+    "periodic_orbit": (1, None, ["start", "branch", "hopf_start", "point", "period", "amplitude",
+                                 "mu_re", "mu_im", "mu_abs", "n_unstable", "stable", "special", "end"]),
     "points": (6, 1, []),
 }
 
@@ -102,6 +105,22 @@ def main(root: Path):
             ups = df.filter((pl.col("job_id") == 0) & (pl.col("direction") == "up"))["vb"].to_list()
             downs = df.filter((pl.col("job_id") == 0) & (pl.col("direction") == "down"))["vb"].to_list()
             check(ups == [0.1, 0.2, 0.3] and downs == [0.3, 0.2, 0.1], "continuation: up then down")
+        if kind == "periodic_orbit":
+            # one branch in point order, ending at the lower Hopf point; stable = no unstable
+            # multiplier; amplitude = half the range; profiles join on (job_id, branch, point)
+            pts = ok.sort("point")
+            check(pts["point"].to_list() == list(range(pts.height)), "periodic_orbit: points 0..n")
+            check(pts["end"].unique().to_list() == ["hopf"], "periodic_orbit: ends at a Hopf point")
+            for r in pts.iter_rows(named=True):
+                check(r["stable"] == (r["n_unstable"] == 0), "periodic_orbit: stable iff n_unstable = 0")
+                check(abs(r["amplitude"] - (r["x_max"] - r["x_min"]) / 2) <= 1e-12, "periodic_orbit: amplitude")
+            prof = duckdb.sql(
+                f"SELECT count(*), count(DISTINCT point) FROM read_parquet('{d}/profiles/*.parquet')"
+            ).fetchall()[0]
+            check(prof == (5 * pts.height, pts.height), f"periodic_orbit: 5 profile samples per point, got {prof}")
+            bif = pl.read_parquet(str(d / "bifurcations" / "*.parquet"))
+            kinds = sorted(bif["special"].to_list())
+            check(kinds.count("period_doubling") == 2 and "hopf" in kinds, f"periodic_orbit: specials {kinds}")
     if failures:
         print(f"{len(failures)} check(s) failed")
         sys.exit(1)

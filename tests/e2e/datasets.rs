@@ -3,7 +3,7 @@
 use crate::util::*;
 use std::collections::BTreeSet;
 
-const KINDS: [(&str, &[&str]); 6] = [
+const KINDS: [(&str, &[&str]); 7] = [
     (
         "eigen",
         &[
@@ -36,6 +36,21 @@ const KINDS: [(&str, &[&str]); 6] = [
         ],
     ),
     ("continuation", &["amplitude", "direction", "step"]),
+    (
+        "periodic_orbit",
+        &[
+            "start",
+            "branch",
+            "point",
+            "period",
+            "amplitude",
+            "mu_abs",
+            "n_unstable",
+            "stable",
+            "special",
+            "end",
+        ],
+    ),
     ("points", &[]),
 ];
 

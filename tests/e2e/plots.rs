@@ -58,6 +58,7 @@ fn every_kind_renders_png_and_svg() {
         "simulate",
         "eigen",
         "criticality",
+        "periodic_orbit",
     ] {
         let data = match kind {
             "eigen" => eigen.clone(),

@@ -75,6 +75,10 @@ pub enum SeriesStyle {
     HollowPoints,
     /// Crosses (e.g. Hopf points).
     Crosses,
+    /// Filled triangles (e.g. folds).
+    Triangles,
+    /// Hollow squares (e.g. period doublings).
+    Squares,
     /// A thin, pale polyline (context, e.g. the parts of a curve off the boundary).
     Faint,
 }
@@ -554,6 +558,13 @@ fn draw_xy<DB: DrawingBackend>(c: &XyChart, area: &DrawingArea<DB, Shift>) -> Re
                 SeriesStyle::Crosses => {
                     Cross::new((x + 10, y), 6, color.stroke_width(2)).into_dyn()
                 }
+                SeriesStyle::Triangles => {
+                    TriangleMarker::new((x + 10, y), 6, color.filled()).into_dyn()
+                }
+                SeriesStyle::Squares => {
+                    Rectangle::new([(x + 5, y - 5), (x + 15, y + 5)], color.stroke_width(2))
+                        .into_dyn()
+                }
                 SeriesStyle::Dashed => PathElement::new(
                     vec![
                         (x, y),
@@ -596,7 +607,22 @@ fn draw_xy<DB: DrawingBackend>(c: &XyChart, area: &DrawingArea<DB, Shift>) -> Re
                     }
                 }
             }
-            SeriesStyle::Points | SeriesStyle::HollowPoints | SeriesStyle::Crosses => {
+            SeriesStyle::Squares => {
+                let pts = s.points.iter().copied().filter(|&p| inside(p, xr, yr));
+                let anno = chart
+                    .draw_series(pts.map(move |p| {
+                        EmptyElement::at(p)
+                            + Rectangle::new([(-5, -5), (5, 5)], color.stroke_width(2))
+                    }))
+                    .map_err(|e| e.to_string())?;
+                if let Some(l) = &label {
+                    anno.label(l.as_str()).legend(legend);
+                }
+            }
+            SeriesStyle::Points
+            | SeriesStyle::HollowPoints
+            | SeriesStyle::Crosses
+            | SeriesStyle::Triangles => {
                 let pts = s.points.iter().copied().filter(|&p| inside(p, xr, yr));
                 let anno = chart
                     .draw_series(pts.map(move |p| -> DynElement<'static, DB, (f64, f64)> {
@@ -604,6 +630,9 @@ fn draw_xy<DB: DrawingBackend>(c: &XyChart, area: &DrawingArea<DB, Shift>) -> Re
                             SeriesStyle::Points => Circle::new(p, 3, color.filled()).into_dyn(),
                             SeriesStyle::HollowPoints => {
                                 Circle::new(p, 3, color.stroke_width(1)).into_dyn()
+                            }
+                            SeriesStyle::Triangles => {
+                                TriangleMarker::new(p, 6, color.filled()).into_dyn()
                             }
                             _ => Cross::new(p, 6, color.stroke_width(2)).into_dyn(),
                         }

@@ -146,6 +146,20 @@ impl Default for PeriodicOrbitOptions {
     }
 }
 
+impl PeriodicOrbitOptions {
+    /// Check every option's range, the numerics' included (with [`Self::range`] as their
+    /// range): the error names the option and the allowed values.
+    pub fn validate(&self) -> Result<(), PeriodicOrbitError> {
+        check_options(self)?;
+        periodic::Options {
+            range: self.range,
+            ..self.numerics.clone()
+        }
+        .validate()?;
+        Ok(())
+    }
+}
+
 /// One summarised branch point.
 #[derive(Clone, Debug, PartialEq)]
 pub struct OrbitSummary {
@@ -242,9 +256,10 @@ impl PeriodicOrbitError {
     /// A short class for the `status` column.
     pub fn class(&self) -> &'static str {
         match self {
-            PeriodicOrbitError::Param(_)
-            | PeriodicOrbitError::UnknownParam(_)
-            | PeriodicOrbitError::InvalidOption { .. } => "invalid_input",
+            PeriodicOrbitError::Param(_) => "invalid_param",
+            PeriodicOrbitError::UnknownParam(_) | PeriodicOrbitError::InvalidOption { .. } => {
+                "invalid_option"
+            }
             PeriodicOrbitError::Chart(_) => "hopf_search_failed",
             PeriodicOrbitError::NoHopfPoint { .. } => "no_hopf_point",
             PeriodicOrbitError::NormalForm(_) => "normal_form_failed",
@@ -319,7 +334,11 @@ fn check_options(opts: &PeriodicOrbitOptions) -> Result<(), PeriodicOrbitError> 
     let Some(range) = Params::range_of(&opts.param) else {
         return Err(PeriodicOrbitError::UnknownParam(opts.param.clone()));
     };
-    check_smoothing(opts.smoothing)?;
+    check_smoothing(opts.smoothing).map_err(|e| PeriodicOrbitError::InvalidOption {
+        name: "smoothing",
+        value: e.value,
+        allowed: e.allowed,
+    })?;
     let (lo, hi) = opts.range;
     if !(lo.is_finite() && hi.is_finite() && lo < hi) {
         return Err(PeriodicOrbitError::InvalidOption {
@@ -333,6 +352,13 @@ fn check_options(opts: &PeriodicOrbitOptions) -> Result<(), PeriodicOrbitError> 
             name: "range[0]",
             value: lo,
             allowed: "inside the parameter's allowed range (t1: > 0)",
+        });
+    }
+    if !range.contains(hi) {
+        return Err(PeriodicOrbitError::InvalidOption {
+            name: "range[1]",
+            value: hi,
+            allowed: "inside the parameter's allowed range",
         });
     }
     if !(opts.start_amplitude.is_finite() && opts.start_amplitude > 0.0) {

@@ -323,20 +323,20 @@ fn bad_options_are_errors() {
     };
     let mut o = PeriodicOrbitOptions::default();
     o.numerics.degree = 0;
-    check(o, "invalid_input");
+    check(o, "invalid_option");
     check(
         PeriodicOrbitOptions {
             smoothing: -1e-4,
             ..Default::default()
         },
-        "invalid_input",
+        "invalid_option",
     );
     check(
         PeriodicOrbitOptions {
             param: "speed".into(),
             ..Default::default()
         },
-        "invalid_input",
+        "invalid_option",
     );
     check(
         PeriodicOrbitOptions {
@@ -350,7 +350,7 @@ fn bad_options_are_errors() {
             range: (0.2, 0.1),
             ..Default::default()
         },
-        "invalid_input",
+        "invalid_option",
     );
     assert!(matches!(
         periodic_orbit_branches(

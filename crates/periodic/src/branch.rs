@@ -515,7 +515,7 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
     }
 }
 
-fn check_options(opts: &Options) -> Result<(), PeriodicError> {
+pub(crate) fn check_options(opts: &Options) -> Result<(), PeriodicError> {
     let bad = |name: &'static str, value: f64, allowed: &'static str| {
         Err(PeriodicError::InvalidOption {
             name,

@@ -138,6 +138,14 @@ impl Default for Options {
     }
 }
 
+impl Options {
+    /// Check every option's range (the error names the option and the allowed values); the
+    /// computations call this before any work.
+    pub fn validate(&self) -> Result<(), PeriodicError> {
+        branch::check_options(self)
+    }
+}
+
 /// Why a periodic-orbit computation failed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum PeriodicError {

@@ -284,6 +284,7 @@ kinds! {
     HopfCurve(hopf_curve),
     Simulate(simulate),
     Continuation(continuation),
+    PeriodicOrbit(periodic_orbit),
     #[cfg(test)]
     Toy(toy),
 }
@@ -350,7 +351,8 @@ mod tests {
             criticality,
             hopf_curve,
             simulate,
-            continuation
+            continuation,
+            periodic_orbit
         );
     }
 

@@ -6,7 +6,7 @@
 
 use super::{PlotError, Table, distinct, num, with_kind};
 use crate::kinds::Task;
-use figures::{Corner, Figure, Panel, Series, SeriesStyle, XyChart};
+use figures::{Figure, Series, SeriesStyle};
 
 /// The figure.
 pub fn figure(t: &Table, with: Option<&Table>) -> Result<Figure, PlotError> {
@@ -110,49 +110,14 @@ pub fn figure(t: &Table, with: Option<&Table>) -> Result<Figure, PlotError> {
         {
             continue;
         }
-        // amplitude axis from 0 (the Hopf crosses sit there); legend in the emptier top corner
-        let pts = || {
-            series
-                .iter()
-                .flat_map(|s| s.points.iter())
-                .filter(|q| q.0.is_finite() && q.1.is_finite())
-        };
-        let ymax = pts().map(|q| q.1).fold(0.0f64, f64::max).max(1e-3);
-        let (x0, x1) = pts().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| {
-            (a.min(q.0), b.max(q.0))
-        });
-        let xm = 0.5 * (x0 + x1);
-        let crowd = |right: bool| {
-            pts()
-                .filter(|q| q.1 > 0.6 * ymax && (q.0 > xm) == right)
-                .count()
-        };
-        let legend = if crowd(true) > crowd(false) {
-            Corner::UpperLeft
-        } else {
-            Corner::UpperRight
-        };
-        panels.push(Panel::Xy(XyChart {
-            y_range: Some((-0.04 * ymax, 1.45 * ymax)),
-            title: format!("K_c1 = {}, T₁ = {}", num(k), num(tt)),
-            x_label: pname.clone(),
-            y_label: "amplitude (x_max − x_min)/2".into(),
+        panels.push(super::amplitude_panel(
             series,
-            legend,
-            ..XyChart::default()
-        }));
+            format!("K_c1 = {}, T₁ = {}", num(k), num(tt)),
+            &pname,
+        ));
     }
     if panels.is_empty() {
         return Err(t.no_data("no ok continuation rows"));
     }
-    Ok(match panels.len() {
-        1 => Figure::single(panels.remove(0)),
-        n => {
-            let mut f = Figure::grid(panels, if n <= 4 { n.min(2) } else { 4 });
-            if n > 4 {
-                (f.panel_width, f.height) = (430, 330);
-            }
-            f
-        }
-    })
+    Ok(super::panel_grid(panels))
 }

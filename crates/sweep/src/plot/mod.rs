@@ -15,12 +15,13 @@ pub(crate) mod critical_velocity;
 pub(crate) mod criticality;
 pub(crate) mod eigen;
 pub(crate) mod hopf_curve;
+pub(crate) mod periodic_orbit;
 pub(crate) mod simulate;
 
 use crate::dataset::{self, DatasetError, keys};
 use arrow::array::{Array, BooleanArray, RecordBatch, StringArray};
 use arrow::datatypes::DataType;
-use figures::Figure;
+use figures::{Corner, Figure, Panel, Series, XyChart};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -300,6 +301,56 @@ pub(crate) fn num(x: f64) -> String {
         s.trim_end_matches('0').trim_end_matches('.').to_string()
     } else {
         format!("{x:.2e}")
+    }
+}
+
+/// A panel of oscillation amplitude against the continued parameter (the `continuation` and
+/// `periodic_orbit` figures): the amplitude axis from 0 (Hopf crosses sit there), the legend in
+/// the emptier top corner.
+pub(crate) fn amplitude_panel(series: Vec<Series>, title: String, x_label: &str) -> Panel {
+    let pts = || {
+        series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|q| q.0.is_finite() && q.1.is_finite())
+    };
+    let ymax = pts().map(|q| q.1).fold(0.0f64, f64::max).max(1e-3);
+    let (x0, x1) = pts().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| {
+        (a.min(q.0), b.max(q.0))
+    });
+    let xm = 0.5 * (x0 + x1);
+    let crowd = |right: bool| {
+        pts()
+            .filter(|q| q.1 > 0.6 * ymax && (q.0 > xm) == right)
+            .count()
+    };
+    let legend = if crowd(true) > crowd(false) {
+        Corner::UpperLeft
+    } else {
+        Corner::UpperRight
+    };
+    Panel::Xy(XyChart {
+        y_range: Some((-0.04 * ymax, 1.45 * ymax)),
+        title,
+        x_label: x_label.to_string(),
+        y_label: "amplitude (x_max − x_min)/2".into(),
+        series,
+        legend,
+        ..XyChart::default()
+    })
+}
+
+/// One panel alone, up to four in two columns, more in four smaller columns.
+pub(crate) fn panel_grid(mut panels: Vec<Panel>) -> Figure {
+    match panels.len() {
+        1 => Figure::single(panels.remove(0)),
+        n => {
+            let mut f = Figure::grid(panels, if n <= 4 { n.min(2) } else { 4 });
+            if n > 4 {
+                (f.panel_width, f.height) = (430, 330);
+            }
+            f
+        }
     }
 }
 
