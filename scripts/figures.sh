@@ -1,24 +1,27 @@
 #!/usr/bin/env bash
 # Regenerate the committed figures docs/figures/*.png from the configs (docs/reproduction.md).
 #
-#   scripts/figures.sh [NAME ...]     NAME in: fig2 fig3 fig5 fig6 criticality (default: all)
+#   scripts/figures.sh [NAME ...]     NAME in: fig2 fig3 fig5 fig6 criticality fig4-orbits
+#                                     fig5-orbits (default: all)
 #
 # Builds the release binary, runs each config into target/figures/<name>/ (with --resume, so
 # an interrupted call continues and a complete dataset is reused; delete target/figures/ after
 # changing a config), draws the figure into docs/figures/<name>.png and, when a Python with
 # Pillow is available ($PYTHON, default .venv/bin/python; the scripts/examples venv has it),
 # reduces it to a 64-colour PNG as committed. fig5 needs fig3's dataset (Hopf-point marks),
-# so fig3 is run first whenever fig5 is asked for.
+# and fig4-orbits / fig5-orbits are drawn over fig5's simulated amplitudes, so the datasets
+# they need are run first.
 #
 # Cost (docs/reproduction.md): fig3's 900 jobs take seconds; fig2 (9 Hopf-curve jobs) and
 # fig6 (one 750-unit simulation) are smaller; fig5 (11 gains x 118 runs) took 7.7 s even with
-# the debug build on one thread; criticality (18 150 jobs) 47.7 s in release on 2 shared cores.
+# the debug build on one thread; criticality (18 150 jobs) 47.7 s in release on 2 shared cores;
+# fig4-orbits (2 branches) about 25 s and fig5-orbits (11 branches) about 70 s of CPU in release.
 # This script and `stickslip plot ... --out docs/figures/...` are the only documented
 # commands that write into docs/figures/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-all=(fig2 fig3 fig5 fig6 criticality)
+all=(fig2 fig3 fig5 fig6 criticality fig4-orbits fig5-orbits)
 names=("$@")
 [ ${#names[@]} -eq 0 ] && names=("${all[@]}")
 for n in "${names[@]}"; do
@@ -27,10 +30,15 @@ for n in "${names[@]}"; do
         *) echo "figures.sh: unknown figure '$n' (one of: ${all[*]})" >&2; exit 2 ;;
     esac
 done
-# fig5 is drawn with fig3's Hopf points
-case " ${names[*]} " in
-    *" fig5 "*) case " ${names[*]} " in *" fig3 "*) ;; *) names=(fig3 "${names[@]}") ;; esac ;;
-esac
+# fig5 is drawn with fig3's Hopf points, the orbit branches over fig5's simulations
+need() {   # need NAME DEP: put DEP first if NAME is asked for and DEP is not
+    case " ${names[*]} " in
+        *" $1 "*) case " ${names[*]} " in *" $2 "*) ;; *) names=("$2" "${names[@]}") ;; esac ;;
+    esac
+}
+need fig4-orbits fig5
+need fig5-orbits fig5
+need fig5 fig3
 
 cargo build --release --quiet --bin stickslip
 bin=target/release/stickslip
@@ -61,6 +69,8 @@ for n in "${names[@]}"; do
     run "configs/$n.toml" "$n"
     case "$n" in
         fig5) "$bin" plot "$data/fig5" --with "$data/fig3" --out docs/figures/fig5.png ;;
+        fig4-orbits | fig5-orbits)
+            "$bin" plot "$data/$n" --with "$data/fig5" --out "docs/figures/$n.png" ;;
         *) "$bin" plot "$data/$n" --out "docs/figures/$n.png" ;;
     esac
     shrink "docs/figures/$n.png"

@@ -421,10 +421,18 @@ mod tests {
                 }
             }
         }
-        // and no section documents a kind that does not exist
+        // and no section documents a kind or a side table that does not exist
+        let side: Vec<String> = schemas()
+            .into_iter()
+            .flat_map(|(_, t)| t.into_iter().skip(1).map(|(n, _)| format!("{n}/")))
+            .collect();
         for (h, _) in &doc {
-            if let Some(name) = h.strip_prefix("`").and_then(|h| h.strip_suffix("`")) {
-                assert!(KINDS.contains(&name), "docs/schema.md documents `{name}`");
+            let name = h.strip_prefix('`').and_then(|h| h.split('`').next());
+            if let Some(name) = name {
+                assert!(
+                    KINDS.contains(&name) || side.iter().any(|s| s == name),
+                    "docs/schema.md documents `{name}`"
+                );
             }
         }
     }

@@ -129,7 +129,8 @@ crate::record! {
         pub after: Option<u32>,
         /// Period there.
         pub period: Option<f64>,
-        /// (x_max − x_min)/2 there (0 at a Hopf arrival).
+        /// (x_max − x_min)/2 there (0 at a Hopf arrival; the mean of the two branch points
+        /// around it when not refined).
         pub amplitude: Option<f64>,
         /// The critical multiplier, real part (+1 fold, −1 period doubling).
         pub mu_re: Option<f64>,
@@ -357,7 +358,16 @@ impl Settings {
         }
         let bif = out.side(&BIFURCATIONS);
         for sp in &br.branch.special {
-            let amplitude = sp.orbit.as_ref().map_or(0.0, |o| o.amplitude(0));
+            // refined: the orbit's; a Hopf arrival: 0; bracketed only: the mean of the two
+            // branch points around it
+            let amplitude = match (&sp.orbit, sp.kind) {
+                (Some(o), _) => o.amplitude(0),
+                (None, periodic::SpecialKind::Hopf) => 0.0,
+                (None, _) => {
+                    let a = |i: usize| br.points.get(i).map_or(f64::NAN, |s| s.amplitude);
+                    0.5 * (a(sp.after) + a(sp.after + 1))
+                }
+            };
             bif.push(&BifurcationRow {
                 head: Head::ok(&at(sp.param)),
                 start: start.clone(),
@@ -365,11 +375,11 @@ impl Settings {
                 special: Some(sp.kind.as_str().to_string()),
                 after: Some(sp.after as u32),
                 period: Some(sp.period),
-                amplitude: Some(amplitude),
+                amplitude: amplitude.is_finite().then_some(amplitude),
                 mu_re: Some(sp.multiplier.re),
                 mu_im: Some(sp.multiplier.im),
                 refined: Some(sp.refined),
-                residual: Some(sp.residual),
+                residual: sp.residual.is_finite().then_some(sp.residual),
             });
         }
         if let Some(samples) = self.profile_samples {

@@ -340,6 +340,42 @@ pub(crate) fn amplitude_panel(series: Vec<Series>, title: String, x_label: &str)
     })
 }
 
+/// With more than two panels, one legend: every entry of every panel in the first panel's
+/// legend (an entry missing there is added as an empty series), none in the others.
+pub(crate) fn shared_legend(panels: &mut [Panel]) {
+    if panels.len() <= 2 {
+        return;
+    }
+    let mut entries: Vec<Series> = Vec::new();
+    for panel in panels.iter_mut() {
+        if let Panel::Xy(c) = panel {
+            for s in &c.series {
+                if s.label.is_some() && !entries.iter().any(|e| e.label == s.label) {
+                    entries.push(Series {
+                        points: Vec::new(),
+                        ..s.clone()
+                    });
+                }
+            }
+        }
+    }
+    for (k, panel) in panels.iter_mut().enumerate() {
+        if let Panel::Xy(c) = panel {
+            if k == 0 {
+                for e in &entries {
+                    if !c.series.iter().any(|s| s.label == e.label) {
+                        c.series.push(e.clone());
+                    }
+                }
+            } else {
+                for s in &mut c.series {
+                    s.label = None;
+                }
+            }
+        }
+    }
+}
+
 /// One panel alone, up to four in two columns, more in four smaller columns.
 pub(crate) fn panel_grid(mut panels: Vec<Panel>) -> Figure {
     match panels.len() {

@@ -96,7 +96,11 @@ pub fn figure(t: &Table, with: Option<&Table>) -> Result<Figure, PlotError> {
         let rows: Vec<usize> = (0..job.len()).filter(|&i| job[i] == j && ok[i]).collect();
         let Some(&first) = rows.first() else { continue };
         let (k, tt) = (kc1[first], t1[first]);
+        // the simulated amplitudes first, so that the branches are drawn over them
         let mut series = Vec::new();
+        if let Some(s) = &sim {
+            overlay(&mut series, s, k, tt);
+        }
         let mut hopf = Vec::new();
         let mut any_stick = false;
         for &b in &distinct(&rows.iter().map(|&i| branch[i]).collect::<Vec<_>>()) {
@@ -124,7 +128,7 @@ pub fn figure(t: &Table, with: Option<&Table>) -> Result<Figure, PlotError> {
             }
             push_stretch(&mut series, line, state);
         }
-        // legend entries once per panel
+        // legend entries (the branch stretches are unlabelled)
         series.push(Series::line("stable", vec![], SLIP));
         series.push(Series::line("unstable", vec![], SLIP).with_style(SeriesStyle::Dashed));
         if any_stick {
@@ -151,9 +155,6 @@ pub fn figure(t: &Table, with: Option<&Table>) -> Result<Figure, PlotError> {
                 }
             }
         }
-        if let Some(s) = &sim {
-            overlay(&mut series, s, k, tt);
-        }
         panels.push(super::amplitude_panel(
             series,
             format!("K_c1 = {}, T₁ = {}", num(k), num(tt)),
@@ -163,6 +164,7 @@ pub fn figure(t: &Table, with: Option<&Table>) -> Result<Figure, PlotError> {
     if panels.is_empty() {
         return Err(t.no_data("no ok periodic_orbit rows"));
     }
+    super::shared_legend(&mut panels);
     Ok(super::panel_grid(panels))
 }
 
