@@ -7,7 +7,9 @@
 //! receives them strictly in position order, so the rows on disk do not depend on the number of
 //! threads. A worker never takes a position more than `lookahead` ahead of the next one the
 //! consumer waits for, which bounds the outputs held in memory by `lookahead + threads · chunk`
-//! whatever the number of jobs.
+//! whatever the number of jobs. A worker sends the outputs of a chunk in one message, so the
+//! consumer wakes once per chunk, not once per job (with ~20 µs jobs the per-message wake-ups
+//! cost the consumer thread as much as the Parquet encoding).
 //!
 //! A stop request (a signal) ends the hand-out of new positions. The consumer then keeps
 //! receiving the outputs of the jobs already started, for at most `grace`, and returns how far
@@ -122,7 +124,8 @@ struct Shared {
 }
 
 enum Message<T> {
-    Done(u64, T),
+    /// The outputs of the chunk starting at this position, in position order.
+    Done(u64, Vec<T>),
     Panicked(u64),
 }
 
@@ -231,16 +234,21 @@ fn worker<T>(
                 };
             }
         };
-        for pos in start..(start + chunk).min(total) {
+        // one message per chunk: the consumer wakes once per chunk, not once per job
+        let end = (start + chunk).min(total);
+        let mut outs = Vec::with_capacity((end - start) as usize);
+        for pos in start..end {
             let id = positions.id(pos);
-            let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| compute(id)));
-            let msg = match out {
-                Ok(v) => Message::Done(pos, v),
-                Err(_) => Message::Panicked(id),
-            };
-            if tx.send(msg).is_err() {
-                return; // the consumer is gone
+            match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| compute(id))) {
+                Ok(v) => outs.push(v),
+                Err(_) => {
+                    let _ = tx.send(Message::Panicked(id));
+                    return;
+                }
             }
+        }
+        if tx.send(Message::Done(start, outs)).is_err() {
+            return; // the consumer is gone
         }
     }
 }
@@ -254,7 +262,8 @@ fn consume<T, E>(
     sink: &mut dyn FnMut(u64, T) -> Result<(), E>,
 ) -> Result<Outcome, OrderedError<E>> {
     let total = jobs.len();
-    let mut pending: BTreeMap<u64, T> = BTreeMap::new();
+    // chunks by their first position (chunks start at multiples of the chunk size)
+    let mut pending: BTreeMap<u64, Vec<T>> = BTreeMap::new();
     let mut delivered = 0u64;
     let mut deadline: Option<Instant> = None;
     let poll = Duration::from_millis(20);
@@ -273,12 +282,14 @@ fn consume<T, E>(
             }
         }
         match rx.recv_timeout(poll) {
-            Ok(Message::Done(pos, v)) => {
-                pending.insert(pos, v);
+            Ok(Message::Done(pos, outs)) => {
+                pending.insert(pos, outs);
                 let before = delivered;
-                while let Some(v) = pending.remove(&delivered) {
-                    sink(jobs.id(delivered), v).map_err(OrderedError::Sink)?;
-                    delivered += 1;
+                while let Some(outs) = pending.remove(&delivered) {
+                    for v in outs {
+                        sink(jobs.id(delivered), v).map_err(OrderedError::Sink)?;
+                        delivered += 1;
+                    }
                 }
                 if delivered > before {
                     if let Ok(mut st) = shared.state.lock() {
