@@ -13,12 +13,14 @@ import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 
 PARAMS = ["kc1", "t1", "vb", "n0", "xi", "sigma0", "sigma1", "sigma2", "mu_s", "mu_k", "vs"]
-STATUSES = {"ok", "invalid_param", "invalid_option", "no_convergence", "not_implemented",
-            "max_steps", "step_too_small", "not_finite", "skipped", "panic"}
+STATUSES = {"ok", "invalid_param", "invalid_option", "no_convergence", "max_steps",
+            "step_too_small", "not_finite", "normal_form", "skipped", "panic"}
 # kind -> (jobs, rows per job or None for "at least one", kind columns)
 EXPECTED = {
     "eigen": (12, 1, ["re1", "im1", "re2", "im2", "n_unstable", "stable", "nodes", "residual"]),
     "critical_velocity": (2, None, ["vb_crit", "omega", "crossing"]),
+    "criticality": (4, None, ["vb_crit", "omega", "l1", "l1_scale", "amplitude_coeff",
+                              "dre_lambda_dvb", "criticality", "hopf"]),
     "hopf_curve": (2, None, ["branch", "piece", "omega", "on_boundary"]),
     "simulate": (2, 1, ["amplitude", "x_max", "x_min", "u_max", "u_min", "period", "stick",
                         "stick_fraction", "decayed", "method", "steps"]),
@@ -81,6 +83,14 @@ def main(root: Path):
                 if r["vb_crit"] is not None:
                     check(0.01 <= r["vb_crit"] <= 0.6, "critical_velocity: vb_crit in range")
                     check(r["crossing"] in ("destabilising", "stabilising"), "crossing values")
+        if kind == "criticality":
+            for r in ok.iter_rows(named=True):
+                if r["vb_crit"] is not None:
+                    check(r["hopf"] in ("upper", "lower"), "criticality: hopf values")
+                    # (v_bo)_h is stabilising in vb, (v_bo)_l destabilising
+                    check((r["dre_lambda_dvb"] < 0) == (r["hopf"] == "upper"),
+                          "criticality: sign of dre_lambda_dvb matches hopf")
+                    check(r["amplitude_coeff"] > 0, "criticality: amplitude_coeff > 0")
         if kind == "hopf_curve":
             check(set(df["vb"].unique().to_list()) == {0.18, 0.3}, "hopf_curve: vb axis")
         if kind == "simulate":

@@ -3,13 +3,15 @@
 
 use crate::util::*;
 
-const COLUMNS: [&str; 6] = [
+const COLUMNS: [&str; 8] = [
     "vb_crit",
     "omega",
     "l1",
     "l1_scale",
+    "amplitude_coeff",
+    "dre_lambda_dvb",
     "criticality",
-    "branch",
+    "hopf",
 ];
 
 /// Run `text` as a config in a scratch directory; the dataset read back.
@@ -35,7 +37,7 @@ fn upper_points(t: &Table) -> Vec<(u64, f64, f64, f64, String)> {
         t.col("l1"),
         t.col("l1_scale"),
         t.col("criticality"),
-        t.col("branch"),
+        t.col("hopf"),
     );
     let ids = t.job_ids();
     let mut out: Vec<(u64, f64, f64, f64, String)> = Vec::new();
@@ -134,7 +136,7 @@ fn upper_point_changes_sign_between_the_papers_gains() {
 }
 
 /// Independent route through the datasets: the Hopf points of `criticality` are exactly
-/// those of `critical_velocity` at the same settings, with `branch` = upper ⇔ stabilising.
+/// those of `critical_velocity` at the same settings, with `hopf` = upper ⇔ stabilising.
 #[test]
 fn hopf_points_agree_with_critical_velocity() {
     let search = "vb_min = 0.01\nvb_max = 0.6\npoints = 40\n";
@@ -151,7 +153,7 @@ fn hopf_points_agree_with_critical_velocity() {
         ),
     );
     assert_eq!(a.rows.len(), b.rows.len(), "{:?}\n{:?}", a.rows, b.rows);
-    let (va, br) = (a.col("vb_crit"), a.col("branch"));
+    let (va, br) = (a.col("vb_crit"), a.col("hopf"));
     let (vb, cr) = (b.col("vb_crit"), b.col("crossing"));
     for (ra, rb) in a.rows.iter().zip(&b.rows) {
         assert_eq!(ra[va], rb[vb]);

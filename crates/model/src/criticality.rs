@@ -1,5 +1,5 @@
 //! Criticality of the Hopf points of the sliding equilibrium: the first Lyapunov coefficient
-//! `l1` of eq. (7) at every Hopf point in the belt velocity vb.
+//! `l1` of eq. (7) at the Hopf points in the belt velocity vb.
 //!
 //! The generic reduction is [`normal_form::first_lyapunov`] (characteristic-matrix normal form,
 //! Janssens 2010 / DDE-BIFTOOL `nmfm_hopf`); the LuGre derivatives up to third order are exact,
@@ -110,13 +110,14 @@ impl Criticality {
     }
 }
 
-/// The `branch` column: which Hopf point in vb.
+/// Which Hopf point in vb (a sweep's `hopf` column): the paper's `(v_bo)_h` or `(v_bo)_l`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Branch {
-    /// The equilibrium becomes stable as vb increases through it (the stability limit at high
-    /// belt speed; [`Crossing::Stabilising`]).
+    /// The paper's `(v_bo)_h`: the equilibrium becomes stable as vb increases through it (the
+    /// stability limit at high belt speed; [`Crossing::Stabilising`]).
     Upper,
-    /// The equilibrium becomes unstable as vb increases through it ([`Crossing::Destabilising`]).
+    /// The paper's `(v_bo)_l`: the equilibrium becomes unstable as vb increases through it
+    /// ([`Crossing::Destabilising`]).
     Lower,
 }
 
@@ -189,6 +190,15 @@ impl HopfCriticality {
         let r2 = -self.root_speed.re * (vb - self.vb_crit) / self.c1.re;
         (r2 > 0.0 && r2.is_finite()).then(|| 2.0 * self.q_position * r2.sqrt())
     }
+
+    /// The first-order amplitude coefficient `A_x / sqrt(|vb − vb_c|) =
+    /// 2 |q_x| sqrt(|Re λ'(vb_c) / Re c1|)` (the `amplitude_coeff` column): independent of the
+    /// normalisation of the null vector `q` (`q → s q` scales `Re c1` by `|s|²`), so comparable
+    /// across tools. The cycle exists on the side where `vb − vb_c` has the sign of
+    /// `−Re λ'(vb_c)/Re c1` ([`Self::predicted_amplitude`]).
+    pub fn amplitude_coeff(&self) -> f64 {
+        2.0 * self.q_position * (self.root_speed.re / self.c1.re).abs().sqrt()
+    }
 }
 
 /// The normal form of eq. (7) at the Hopf point `iω` of its sliding equilibrium at `p`
@@ -257,7 +267,8 @@ pub fn classify_hopf_point(
     })
 }
 
-/// Every Hopf point in `[cv.vb_min, cv.vb_max]` (from [`critical_velocities`]) with its `l1`,
+/// The Hopf points in `[cv.vb_min, cv.vb_max]` that [`critical_velocities`] finds (the changes
+/// of stability its grid resolves) with their `l1`,
 /// for the other parameters of `p` (its vb is ignored), sorted by vb.
 pub fn criticality_along_vb(
     p: &Params,

@@ -264,7 +264,8 @@ pub struct HopfInRange {
     pub side: HopfSide,
 }
 
-/// Every Hopf point of the sliding equilibrium in `opts.range` of `opts.param`, sorted.
+/// The Hopf points of the sliding equilibrium in `opts.range` of `opts.param` where its
+/// stability changes, as far as the search grid of `opts.search_points` resolves them, sorted.
 pub fn hopf_points(
     p: &Params,
     opts: &PeriodicOrbitOptions,

@@ -539,3 +539,64 @@ fn integrator_amplitudes_match_the_normal_form_prediction() {
     let ratio = rels[0] / rels[1];
     assert!((3.0..5.0).contains(&ratio), "not O(δ): {rels:?}");
 }
+
+#[test]
+fn amplitude_coeff_is_the_limit_of_simulated_amplitudes_over_the_root_distance() {
+    // kc1 = 9, t1 = 0.75 (supercritical upper point): the stable cycle at vb = vb_c − δ has
+    // A_x(δ)/sqrt(δ) = amplitude_coeff · (1 + c δ + O(δ²)). Simulated by `simulate` from the
+    // centre eigenspace at the predicted amplitude at δ = 2e-3 … 2.5e-4: the error must halve
+    // with δ, and the Richardson limit 2 r(δ/2) − r(δ) of the ratio r must be amplitude_coeff
+    // to a fifth of the last error (measured: errors 12.2 %, 7.0 %, 3.8 %, 2.0 %; Richardson
+    // limits within 1.8 %, 0.6 %, 0.2 %; settled: at δ ≥ 5e-4, t_end 1500 and 4000 agree to 1e-8).
+    use model::simulation::{HistorySnapshot, InitialHistory, SimulationOptions, simulate};
+    let h0 = upper(9.0, 0.75);
+    let coeff = h0.amplitude_coeff();
+    // normalisation-free: the same as predicted_amplitude / sqrt(δ), and independent of |q|
+    let want = h0.predicted_amplitude(h0.vb_crit - 1e-3).unwrap() / 1e-3f64.sqrt();
+    assert!((coeff - want).abs() <= 1e-12 * coeff);
+    let nf = first_lyapunov(
+        &Params {
+            vb: h0.vb_crit,
+            ..paper(9.0, 0.75)
+        },
+        h0.omega,
+    )
+    .unwrap();
+    let mut ratios = Vec::new();
+    for dv in [2e-3, 1e-3, 5e-4, 2.5e-4] {
+        let p = Params {
+            vb: h0.vb_crit - dv,
+            ..paper(9.0, 0.75)
+        };
+        let z0 = coeff * dv.sqrt() / (2.0 * nf.q[0].norm());
+        let hist = eigen_history(&p, &nf, z0);
+        let times: Vec<f64> = (0..=150).map(|i| -0.75 + 0.005 * i as f64).collect();
+        let states = times.iter().map(|&t| hist(t)).collect();
+        let opts = SimulationOptions {
+            t_end: 3000.0,
+            settle: 2900.0,
+            rtol: 1e-9,
+            atol: 1e-12,
+            initial: InitialHistory::Previous(HistorySnapshot { times, states }),
+            ..SimulationOptions::default()
+        };
+        let sim = simulate(&p, &[], &opts);
+        assert!(sim.status.is_ok(), "{:?}", sim.status);
+        assert!(!sim.summary.stick, "{:?}", sim.summary);
+        ratios.push(sim.summary.amplitude / dv.sqrt());
+    }
+    let errs: Vec<f64> = ratios.iter().map(|r| r / coeff - 1.0).collect();
+    let rich: Vec<f64> = ratios.windows(2).map(|w| 2.0 * w[1] - w[0]).collect();
+    eprintln!(
+        "amplitude_coeff {coeff}: A/sqrt(δ) {ratios:?}, errors {errs:?}, Richardson {rich:?}"
+    );
+    for k in 1..errs.len() {
+        let r = errs[k - 1] / errs[k];
+        assert!((1.6..2.3).contains(&r), "not O(δ): {errs:?}");
+    }
+    let last = errs[errs.len() - 1].abs();
+    assert!(
+        (rich[rich.len() - 1] - coeff).abs() < 0.2 * last * coeff,
+        "{rich:?} vs {coeff}"
+    );
+}

@@ -81,6 +81,14 @@ fn amplitude_grows_like_the_normal_form_predicts() {
             .expect("a cycle on this side");
         let err = (s.amplitude / pred - 1.0).abs();
         ratios.push((s.amplitude, err / (s.amplitude * s.amplitude)));
+        // the `amplitude_coeff` column is the limit of A / sqrt(|vb − vb_c|) along the branch
+        let coeff = s.amplitude / (s.param - b.hopf_param).abs().sqrt();
+        let rel = (coeff / h.amplitude_coeff() - 1.0).abs();
+        assert!(
+            rel < 300.0 * s.amplitude * s.amplitude,
+            "A {}: {rel}",
+            s.amplitude
+        );
     }
     eprintln!("(A, err/A²): {ratios:?}");
     let checked = ratios.len();

@@ -2,8 +2,15 @@
 //! the parameter values where the rightmost real part crosses zero, and checks of candidate
 //! Hopf points. Nothing here knows what the parameter means.
 //!
-//! **Crossings.** The spectral abscissa `r(p)` (real part of the rightmost root) is evaluated
-//! on a user grid; every sign change between neighbours brackets a crossing. The crossing is
+//! **Crossings.** The spectral abscissa `r(p)` (real part of the rightmost root) and the
+//! number `n(p)` of roots with positive real part are evaluated on a user grid; every sign
+//! change of `r` between neighbours brackets a crossing. One crossing changes `n` by at most 2
+//! (a pair) and changes it together with the sign of `r` when it changes stability, so a cell
+//! whose `n` changes by more than 2, or changes while `r` keeps its sign, holds several
+//! crossings: it is bisected (to [`SUBDIVISIONS`] levels) and the halves are examined the same
+//! way, which finds a stability window hidden inside one cell (the equilibrium regaining and
+//! losing stability between two unstable neighbours). Two crossings that leave `n` unchanged
+//! (losing and regaining stability between two stable neighbours) stay invisible. The crossing is
 //! refined by Newton on `F(ω, p) = det Δ(iω; p) = 0` (one complex = two real equations in the
 //! two unknowns), with `∂F/∂ω = i (d/ds) det Δ` exact (Jacobi's formula) and `∂F/∂p` by a
 //! central difference (the family is a black box). Iterations stop when the steps fall below
@@ -64,7 +71,8 @@ pub struct AxisCrossing {
     pub speed: f64,
     /// Relative residual `|det Δ(iω; p)| / scale` at the refined point.
     pub residual: f64,
-    /// The grid bracket `[p_a, p_b]` the crossing was found in.
+    /// The bracket `[p_a, p_b]` the crossing was found in: a grid cell, or a part of one
+    /// after subdivision.
     pub bracket: (f64, f64),
 }
 
@@ -139,6 +147,12 @@ pub fn check_hopf(
     })
 }
 
+/// Bisection levels of a grid cell whose unstable count needs several crossings: a hidden
+/// stability window wider than `2^-SUBDIVISIONS` of the cell is found; at most
+/// `2^SUBDIVISIONS − 1` extra spectral evaluations per cell, about `SUBDIVISIONS` in the common
+/// case (one pair crossing while the equilibrium is unstable anyway).
+pub const SUBDIVISIONS: usize = 6;
+
 struct Ctx<'a, F> {
     family: &'a F,
     opts: &'a CrossingOptions,
@@ -152,9 +166,40 @@ impl<F: Fn(f64) -> Option<LinearDde>> Ctx<'_, F> {
     }
 
     fn rightmost(&mut self, p: f64) -> Result<Complex64, StabilityError> {
+        Ok(self.rightmost_count(p)?.0)
+    }
+
+    /// The rightmost root and the number of unstable roots at `p`.
+    fn rightmost_count(&mut self, p: f64) -> Result<(Complex64, usize), StabilityError> {
         let dde = self.dde(p)?;
         rightmost_roots_with(&dde, &self.opts.spectral, &mut self.ws, &mut self.sp)?;
-        self.sp.rightmost().ok_or(StabilityError::NoRoots { p })
+        let s = self.sp.rightmost().ok_or(StabilityError::NoRoots { p })?;
+        Ok((s, self.sp.n_unstable))
+    }
+
+    /// The crossings of the stability boundary in the cell `[a.0, b.0]` (ends with their
+    /// rightmost root and unstable count): refined where the sign of the rightmost real part
+    /// differs, after bisecting the cell while its count change needs several crossings.
+    fn cell(
+        &mut self,
+        a: (f64, Complex64, usize),
+        b: (f64, Complex64, usize),
+        depth: usize,
+        out: &mut Vec<AxisCrossing>,
+    ) -> Result<(), StabilityError> {
+        let sign_change = (a.1.re < 0.0) != (b.1.re < 0.0);
+        let several = a.2.abs_diff(b.2) > 2 || (!sign_change && a.2 != b.2);
+        if several && depth < SUBDIVISIONS {
+            let mid = 0.5 * (a.0 + b.0);
+            let (s, n) = self.rightmost_count(mid)?;
+            self.cell(a, (mid, s, n), depth + 1, out)?;
+            self.cell((mid, s, n), b, depth + 1, out)
+        } else {
+            if sign_change {
+                out.push(self.refine(a.0, b.0, a.1, b.1)?);
+            }
+            Ok(())
+        }
     }
 
     fn det(&mut self, p: f64, s: Complex64) -> Result<(Complex64, Complex64, f64), StabilityError> {
@@ -281,8 +326,9 @@ impl<F: Fn(f64) -> Option<LinearDde>> Ctx<'_, F> {
 /// Every parameter value in the span of `grid` (increasing) at which the rightmost real part
 /// of `family(p)` changes sign, refined to `opts.tol`. `family` returns `None` where it is
 /// undefined (an error if that happens on the grid or during refinement, which stays inside
-/// the brackets). A crossing and its return within one grid cell are not seen: the grid must
-/// resolve the features of interest.
+/// the brackets). Cells whose unstable count needs several crossings are subdivided (module
+/// docs); a crossing and its return within one cell between two stable neighbours are not
+/// seen: the grid must resolve the features of interest.
 pub fn rightmost_crossings<F>(
     family: &F,
     grid: &[f64],
@@ -316,16 +362,81 @@ where
         ws: Workspace::new(),
         sp: Spectrum::default(),
     };
-    let mut prev: Option<(f64, Complex64)> = None;
+    let mut prev: Option<(f64, Complex64, usize)> = None;
     let mut out = Vec::new();
     for &p in grid {
-        let s = ctx.rightmost(p)?;
-        if let Some((pa, sa)) = prev
-            && (sa.re < 0.0) != (s.re < 0.0)
-        {
-            out.push(ctx.refine(pa, p, sa, s)?);
+        let (s, n) = ctx.rightmost_count(p)?;
+        if let Some(a) = prev {
+            ctx.cell(a, (p, s, n), 0, &mut out)?;
         }
-        prev = Some((p, s));
+        prev = Some((p, s, n));
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dde::Matrix;
+
+    /// Three uncoupled oscillators `x' = (a_k(p) ± i ω_k) x`, `ω_k = 1, 2, 3` (an ODE: exact
+    /// roots `a_k(p) ± i ω_k`).
+    fn oscillators(re: [fn(f64) -> f64; 3]) -> impl Fn(f64) -> Option<LinearDde> {
+        move |p: f64| {
+            let mut rows = vec![vec![0.0; 6]; 6];
+            for (k, f) in re.iter().enumerate() {
+                let (a, w) = (f(p), (k + 1) as f64);
+                let i = 2 * k;
+                (
+                    rows[i][i],
+                    rows[i][i + 1],
+                    rows[i + 1][i],
+                    rows[i + 1][i + 1],
+                ) = (a, -w, w, a);
+            }
+            let refs: Vec<&[f64]> = rows.iter().map(|r| r.as_slice()).collect();
+            LinearDde::new(Matrix::from_rows(&refs), vec![]).ok()
+        }
+    }
+
+    fn check(re: [fn(f64) -> f64; 3], grid: &[f64], want: &[(f64, f64, Direction)]) {
+        let got = rightmost_crossings(&oscillators(re), grid, &CrossingOptions::default()).unwrap();
+        assert_eq!(got.len(), want.len(), "{got:?}");
+        for (g, &(p, w, d)) in got.iter().zip(want) {
+            assert!(
+                (g.p - p).abs() <= 1e-9 && (g.omega - w).abs() <= 1e-9,
+                "{g:?}"
+            );
+            assert_eq!(g.direction, d, "{g:?}");
+            assert!(g.bracket.0 <= g.p && g.p <= g.bracket.1, "{g:?}");
+        }
+    }
+
+    #[test]
+    fn a_stability_window_inside_one_cell_is_found_by_the_unstable_count() {
+        // p = 0: the ω = 1 pair unstable (2 unstable roots); p = 1: the ω = 2, 3 pairs (4).
+        // Both ends unstable, no sign change, but the count changes: the stable window
+        // (0.3, 0.5) inside the single cell [0, 1] is found by subdivision.
+        let both = [
+            (0.3, 1.0, Direction::Stabilising),
+            (0.5, 2.0, Direction::Destabilising),
+        ];
+        check([|p| 0.3 - p, |p| p - 0.5, |p| p - 0.6], &[0.0, 1.0], &both);
+        // the same on a grid that resolves the window: the same crossings
+        let fine: Vec<f64> = (0..=20).map(|i| 0.05 * i as f64).collect();
+        check([|p| 0.3 - p, |p| p - 0.5, |p| p - 0.6], &fine, &both);
+    }
+
+    #[test]
+    fn two_pairs_crossing_in_one_cell_give_the_one_stability_change() {
+        // 0 → 4 unstable roots in one cell: the ω = 1 pair at 0.3 changes stability, the ω = 2
+        // pair at 0.6 crosses while the equilibrium is already unstable (not reported)
+        check(
+            [|p| p - 0.3, |p| p - 0.6, |_| -1.0],
+            &[0.0, 1.0],
+            &[(0.3, 1.0, Direction::Destabilising)],
+        );
+        // a pair crossing in an unstable cell without a window: nothing reported
+        check([|_| 0.5, |p| p - 0.6, |_| -1.0], &[0.0, 1.0], &[]);
+    }
 }

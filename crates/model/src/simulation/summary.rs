@@ -19,7 +19,7 @@ use integrator::StepView;
 /// dropped, as is one whose corrected time leaves the window: with a small slope there the
 /// Newton step would throw it anywhere.
 ///
-/// `decayed` (converged to the sliding equilibrium `x_s`): with `D_1, D_2, D_3` the largest
+/// `decayed` (a heuristic for "decays to the sliding equilibrium `x_s`", not a proof): with `D_1, D_2, D_3` the largest
 /// `|x − x_s|` on the three thirds of the window, the motion has decayed if it never sticks
 /// and either `D_3 ≤ 1e-6 max(1, |x_s|)`, or `D_1 > D_2 > D_3` and the envelope extrapolates to
 /// zero: Aitken's limit `(D_1 D_3 − D_2²)/(D_1 + D_3 − 2 D_2)` of the geometric sequence is
@@ -46,7 +46,8 @@ pub struct Summary {
     pub stick: bool,
     /// Share of the window with |vr| ≤ stick_tol.
     pub stick_fraction: f64,
-    /// Converged to the sliding equilibrium.
+    /// The envelope heuristic of the type docs says the motion decays to the sliding
+    /// equilibrium.
     pub decayed: bool,
 }
 

@@ -1,4 +1,4 @@
-//! `criticality`: the first Lyapunov coefficient `l1` at every Hopf point of the sliding
+//! `criticality`: the first Lyapunov coefficient `l1` at the Hopf points of the sliding
 //! equilibrium in a vb range: sub- or supercritical, answered directly instead of from
 //! bifurcation diagrams (the paper, Figs. 4–5). The Hopf points come from
 //! `model::charts::critical_velocities` (as in the `critical_velocity` kind), `l1` from the
@@ -47,7 +47,7 @@ impl Default for Settings {
 }
 
 crate::record! {
-    /// vb_crit, omega, l1, l1_scale, criticality, branch.
+    /// vb_crit, omega, l1, l1_scale, amplitude_coeff, dre_lambda_dvb, criticality, hopf.
     #[derive(Clone, Debug, Default, PartialEq)]
     pub struct CriticalityRow {
         /// Belt velocity of the Hopf point.
@@ -58,10 +58,14 @@ crate::record! {
         pub l1: Option<f64>,
         /// Its scale (for the degenerate test).
         pub l1_scale: Option<f64>,
+        /// First-order cycle amplitude in x over sqrt(|vb − vb_crit|) (normalisation free).
+        pub amplitude_coeff: Option<f64>,
+        /// Re dλ/dvb of the critical root at vb_crit.
+        pub dre_lambda_dvb: Option<f64>,
         /// "subcritical", "supercritical" or "degenerate".
         pub criticality: Option<String>,
-        /// "lower" or "upper".
-        pub branch: Option<String>,
+        /// "upper" (the paper's (v_bo)_h) or "lower" ((v_bo)_l).
+        pub hopf: Option<String>,
     }
 }
 
@@ -101,7 +105,7 @@ impl Kind for Settings {
 
     /// One row per Hopf point in `[vb_min, vb_max]`, in increasing `vb_crit`; one row with
     /// null kind columns when there is none. A Hopf point whose normal form fails gives a
-    /// failure row that keeps its `vb_crit`, `omega` and `branch`; a failed search gives one
+    /// failure row that keeps its `vb_crit`, `omega` and `hopf`; a failed search gives one
     /// failure row.
     #[allow(clippy::needless_update)] // forward-compatible with fields the model adds
     fn run(&self, p: &Params) -> Output<CriticalityRow> {
@@ -118,12 +122,12 @@ impl Kind for Settings {
         }
         let mut out = Output::new();
         for c in list {
-            let branch = Branch::from_crossing(c.crossing);
+            let side = Branch::from_crossing(c.crossing);
             let at = Params {
                 vb: c.vb_crit,
                 ..*p
             };
-            match classify_hopf_point(&at, c.omega, branch, &opts) {
+            match classify_hopf_point(&at, c.omega, side, &opts) {
                 Ok(h) => out.push_ok(
                     p,
                     CriticalityRow {
@@ -131,8 +135,10 @@ impl Kind for Settings {
                         omega: Some(h.omega),
                         l1: Some(h.l1),
                         l1_scale: Some(h.l1_scale),
+                        amplitude_coeff: Some(h.amplitude_coeff()),
+                        dre_lambda_dvb: Some(h.root_speed.re),
                         criticality: Some(h.criticality.as_str().to_string()),
-                        branch: Some(h.branch.as_str().to_string()),
+                        hopf: Some(h.branch.as_str().to_string()),
                     },
                 ),
                 Err(e) => out.push(
@@ -145,7 +151,7 @@ impl Kind for Settings {
                     CriticalityRow {
                         vb_crit: Some(c.vb_crit),
                         omega: Some(c.omega),
-                        branch: Some(branch.as_str().to_string()),
+                        hopf: Some(side.as_str().to_string()),
                         ..Default::default()
                     },
                 ),
@@ -203,7 +209,7 @@ mod tests {
         let up = out
             .rows
             .iter()
-            .filter(|r| r.cells.branch.as_deref() == Some("upper"))
+            .filter(|r| r.cells.hopf.as_deref() == Some("upper"))
             .max_by(|a, b| {
                 a.cells
                     .vb_crit
@@ -238,6 +244,46 @@ mod tests {
             vbs.iter()
                 .all(|v| (s.search.vb_min..=s.search.vb_max).contains(v))
         );
+    }
+
+    #[test]
+    fn root_speed_and_amplitude_columns_match_independent_routes() {
+        // dre_lambda_dvb against a central difference of the spectral abscissa (point_stability,
+        // not the closed-form ∂Δ/∂vb of the model); amplitude_coeff against the model's
+        // predicted amplitude over sqrt(δ) on the side of the cycle
+        use model::charts::{SpectralOptions, point_stability};
+        use model::criticality::classify_hopf_point;
+        let p = Params {
+            kc1: 9.0,
+            t1: 0.75,
+            ..Params::paper()
+        };
+        let out = settings().run(&p);
+        assert!(out.is_ok() && out.rows.len() == 2, "{:?}", out.rows);
+        for r in &out.rows {
+            let c = &r.cells;
+            let (vb, w) = (c.vb_crit.unwrap(), c.omega.unwrap());
+            let abscissa = |vb: f64| {
+                point_stability(&Params { vb, ..p }, &SpectralOptions::default()).unwrap().roots[0]
+                    .re
+            };
+            let h = 1e-5 * vb;
+            let fd = (abscissa(vb + h) - abscissa(vb - h)) / (2.0 * h);
+            let speed = c.dre_lambda_dvb.unwrap();
+            assert!((fd - speed).abs() <= 1e-4 * speed.abs(), "{speed} vs fd {fd}");
+            let hopf = c.hopf.as_deref().unwrap();
+            assert_eq!(speed < 0.0, hopf == "upper", "{c:?}");
+            let side = if hopf == "upper" { Branch::Upper } else { Branch::Lower };
+            let m = classify_hopf_point(&Params { vb, ..p }, w, side, &CriticalityOptions::default())
+                .unwrap();
+            let dv = 1e-4 * vb;
+            let a = [vb - dv, vb + dv]
+                .iter()
+                .find_map(|&v| m.predicted_amplitude(v))
+                .unwrap();
+            let coeff = c.amplitude_coeff.unwrap();
+            assert!((a / dv.sqrt() - coeff).abs() <= 1e-12 * coeff, "{a} {coeff}");
+        }
     }
 
     #[test]

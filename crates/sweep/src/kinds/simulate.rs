@@ -108,7 +108,7 @@ crate::record! {
         pub stick: Option<bool>,
         /// Share of the window spent sticking.
         pub stick_fraction: Option<f64>,
-        /// Converged to the sliding equilibrium.
+        /// Decays to the sliding equilibrium, by the envelope heuristic (docs/config.md).
         pub decayed: Option<bool>,
     }
 }
