@@ -114,6 +114,67 @@ fn every_kind_renders_png_and_svg() {
     }
 }
 
+/// A one-axis `criticality` sweep draws `l1` against kc1; given to a continuation plot with
+/// `--with`, it marks each Hopf point sub- or supercritical, and a grid delay that is not the
+/// continuation's T₁ is named in the legend (SVG text).
+#[test]
+fn criticality_lines_and_marks_on_a_continuation() {
+    let dir = scratch("plot-criticality-with");
+    let run = |name: &str, t1: &str| {
+        let cfg = write_config(
+            &dir,
+            &format!("{name}.toml"),
+            &format!(
+                "kind = \"criticality\"\n[params]\nt1 = {t1}\n[grid]\nkc1 = [1, 9]\n\
+                 [criticality]\nvb_min = 0.02\nvb_max = 0.5\npoints = 16\ntol = 1e-8\n\
+                 [criticality.spectral]\nnodes = 16\n"
+            ),
+        );
+        let out = dir.join(name);
+        let o = stickslip(&[
+            "run",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "-q",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        out
+    };
+    let same = run("crit-same", "0.75");
+    let off = run("crit-off", "0.74");
+    let line = dir.join("line.svg");
+    let o = plot(&same, &["--out", line.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&line).unwrap();
+    assert!(
+        text.contains("K_c1 (gain)") && text.contains("upper (v_bo)_h"),
+        "{text}"
+    );
+    let cont = smoke("continuation"); // kc1 = 1, 9 at t1 = 0.75
+    for (with, want, not) in [
+        (&same, "Hopf point, supercritical", "≠"),
+        (&off, "at T₁ = 0.74 ≠ 0.75", "Hopf point (linear"),
+    ] {
+        let out = dir.join("cont.svg");
+        let o = plot(
+            &cont,
+            &[
+                "--with",
+                with.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ],
+        );
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let text = std::fs::read_to_string(&out).unwrap();
+        assert!(text.contains(want), "no `{want}` in the legend");
+        assert!(!text.contains(not), "`{not}` in the legend");
+        // kc1 = 1 at t1 = 0.75 is subcritical (l1 = +20.1), kc1 = 9 supercritical
+        assert!(text.contains("subcritical"), "no subcritical mark");
+    }
+}
+
 /// Rewrite every part of `dir` into `to` without `column`, keeping the footer metadata.
 fn drop_column(dir: &Path, to: &Path, column: &str) {
     std::fs::create_dir_all(to).unwrap();
