@@ -7,12 +7,13 @@
 # an interrupted call continues and a complete dataset is reused; delete target/figures/ after
 # changing a config), draws the figure into docs/figures/<name>.png and, when a Python with
 # Pillow is available ($PYTHON, default .venv/bin/python; the scripts/examples venv has it),
-# reduces it to a 64-colour PNG as committed. fig5 needs fig3's dataset (Hopf-point marks),
-# so fig3 is run first whenever fig5 is asked for.
+# reduces it to a 64-colour PNG as committed. fig5 is drawn with the Hopf points and their
+# criticality from configs/fig5-hopf.toml (same gains and delay), run with it.
 #
 # Cost (docs/reproduction.md): fig3's 900 jobs take seconds; fig2 (9 Hopf-curve jobs) and
 # fig6 (one 750-unit simulation) are smaller; fig5 (11 gains x 118 runs) took 7.7 s even with
-# the debug build on one thread; criticality (18 150 jobs) 47.7 s in release on 2 shared cores.
+# the debug build on one thread (fig5-hopf 0.07 s in release); criticality (18 150 jobs)
+# 17.1 s in release on 2 shared cores (47.7 s under a heavier load).
 # This script and `stickslip plot ... --out docs/figures/...` are the only documented
 # commands that write into docs/figures/.
 set -euo pipefail
@@ -27,10 +28,6 @@ for n in "${names[@]}"; do
         *) echo "figures.sh: unknown figure '$n' (one of: ${all[*]})" >&2; exit 2 ;;
     esac
 done
-# fig5 is drawn with fig3's Hopf points
-case " ${names[*]} " in
-    *" fig5 "*) case " ${names[*]} " in *" fig3 "*) ;; *) names=(fig3 "${names[@]}") ;; esac ;;
-esac
 
 cargo build --release --quiet --bin stickslip
 bin=target/release/stickslip
@@ -60,7 +57,10 @@ p = sys.argv[1]; Image.open(p).convert("RGB").quantize(colors=64).save(p, optimi
 for n in "${names[@]}"; do
     run "configs/$n.toml" "$n"
     case "$n" in
-        fig5) "$bin" plot "$data/fig5" --with "$data/fig3" --out docs/figures/fig5.png ;;
+        fig5)
+            run configs/fig5-hopf.toml fig5-hopf
+            "$bin" plot "$data/fig5" --with "$data/fig5-hopf" --out docs/figures/fig5.png
+            ;;
         *) "$bin" plot "$data/$n" --out "docs/figures/$n.png" ;;
     esac
     shrink "docs/figures/$n.png"

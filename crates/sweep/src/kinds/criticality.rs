@@ -287,6 +287,24 @@ mod tests {
     }
 
     #[test]
+    fn a_job_without_a_hopf_point_is_one_ok_row_with_null_columns() {
+        // kc1 = 0, t1 = 0.75: (v_bo)_h = 0.2106, so the equilibrium is stable on [0.3, 0.9]
+        let mut s = settings();
+        (s.search.vb_min, s.search.vb_max) = (0.3, 0.9);
+        let out = s.run(&Params::paper());
+        assert_eq!(out.rows.len(), 1);
+        assert_eq!(out.rows[0].head.status, "ok");
+        assert_eq!(out.rows[0].cells, CriticalityRow::default());
+        // and the range that holds it finds it
+        (s.search.vb_min, s.search.vb_max) = (0.1, 0.9);
+        let out = s.run(&Params::paper());
+        assert_eq!(out.rows.len(), 1);
+        let c = &out.rows[0].cells;
+        assert_eq!(c.hopf.as_deref(), Some("upper"));
+        assert!((c.vb_crit.unwrap() - 0.2106).abs() < 1e-4, "{c:?}");
+    }
+
+    #[test]
     fn an_invalid_search_range_is_a_failure_row() {
         let mut s = settings();
         s.search.vb_min = -1.0;

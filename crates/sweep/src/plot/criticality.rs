@@ -73,7 +73,7 @@ pub(crate) fn panels(rows: &[MapRow], all: &[(f64, f64)]) -> Result<[Heatmap; 2]
         }
     }
     let map = |b: usize, which: &str| Heatmap {
-        title: format!("{which} Hopf point: red subcritical, blue supercritical"),
+        title: format!("{which}: red subcritical, blue supercritical"),
         x_label: "K_c1 (gain)".into(),
         y_label: "T₁ (delay)".into(),
         xs: xs.clone(),
@@ -86,7 +86,10 @@ pub(crate) fn panels(rows: &[MapRow], all: &[(f64, f64)]) -> Result<[Heatmap; 2]
         zero_contour: true,
         overlay: Vec::new(),
     };
-    Ok([map(0, "upper (v_bo)_h"), map(1, "lower (v_bo)_l")])
+    Ok([
+        map(0, "upper Hopf point (v_bo)_h"),
+        map(1, "lower Hopf point (v_bo)_l"),
+    ])
 }
 
 /// `l1` of the upper and the lower Hopf point against the one varied parameter (kc1 or t1);
