@@ -11,6 +11,9 @@ use super::{PlotError, Table, distinct, num};
 use crate::kinds::Task;
 use figures::{Corner, Figure, Panel, Series, SeriesStyle, XyChart};
 
+/// One legend entry of Hopf marks: label, colour, points (at amplitude 0).
+pub(crate) type Mark = (String, usize, Vec<(f64, f64)>);
+
 /// The Hopf points of a `--with` dataset: `critical_velocity` (unlabelled) or `criticality`
 /// (labelled by its `criticality` column).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -68,7 +71,7 @@ impl HopfMarks {
     /// class (colours fixed per class, so panels agree):
     /// rows of the same gain at the delay nearest `t1` (within 2 %), none if there is no such
     /// delay; a delay other than exactly `t1` is named in the labels.
-    pub fn marks(&self, kc1: f64, t1: f64) -> Vec<(String, usize, Vec<(f64, f64)>)> {
+    pub fn marks(&self, kc1: f64, t1: f64) -> Vec<Mark> {
         let same_k = |i: usize| (self.kc1[i] - kc1).abs() <= 1e-12 * kc1.abs().max(1.0);
         let Some(t_near) = (0..self.kc1.len())
             .filter(|&i| same_k(i) && self.t1[i].is_finite())
@@ -83,7 +86,7 @@ impl HopfMarks {
         } else {
             format!(", at T₁ = {} ≠ {}", num(t_near), num(t1))
         };
-        let mut out: Vec<(String, usize, Vec<(f64, f64)>)> = Vec::new();
+        let mut out: Vec<Mark> = Vec::new();
         for i in (0..self.kc1.len())
             .filter(|&i| same_k(i) && self.t1[i] == t_near && self.vb_crit[i].is_finite())
         {
