@@ -51,7 +51,8 @@ mod hqr;
 mod spectrum;
 
 pub use crossing::{
-    AxisCrossing, CrossingOptions, Direction, HopfCheck, check_hopf, rightmost_crossings,
+    AxisCrossing, CrossingOptions, Direction, HopfCheck, SUBDIVISIONS, check_hopf,
+    rightmost_crossings,
 };
 pub use generator::{Discretisation, generator_dim, generator_matrix};
 pub use spectrum::{

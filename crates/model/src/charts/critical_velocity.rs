@@ -75,12 +75,15 @@ impl CriticalVelocityOptions {
     }
 }
 
-/// Every vb in `[vb_min, vb_max]` at which the rightmost real part crosses zero, for the
-/// other parameters of `p` (its vb is ignored), sorted by vb.
+/// The vb in `[vb_min, vb_max]` at which the rightmost real part crosses zero, as far as the
+/// bracket grid resolves them, for the other parameters of `p` (its vb is ignored), sorted
+/// by vb.
 ///
 /// The bracket grid is geometric in vb (`points` points), so small critical velocities such
-/// as the lower `(vbo)_l ≈ 0.004` at kc1 = 0 are resolved as well as the upper one. Each
-/// bracket is refined by Newton on `Δ(iω; vb) = 0` in `(ω, vb)` to `opts.tol`
+/// as the lower `(vbo)_l ≈ 0.004` at kc1 = 0 are resolved as well as the upper one. A cell
+/// whose number of unstable roots changes by more than one crossing explains is subdivided;
+/// two crossings in one cell that leave that number unchanged are missed. Each bracket is
+/// refined by Newton on `Δ(iω; vb) = 0` in `(ω, vb)` to `opts.tol`
 /// ([`stability::rightmost_crossings`]).
 pub fn critical_velocities(
     p: &Params,
