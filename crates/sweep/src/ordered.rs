@@ -115,9 +115,12 @@ impl Positions {
     }
 }
 
-struct Shared {
+struct Shared<T> {
     /// (next position to hand out, positions delivered to the consumer).
     state: Mutex<(u64, u64)>,
+    /// Chunks the consumer is done with: the workers drop them, so that freeing the outputs'
+    /// allocations (made on the workers' threads) does not cost the consumer's thread.
+    delivered_chunks: Mutex<Vec<Vec<T>>>,
     moved: Condvar,
     /// Set when the consumer gives up (error, stop, or done): workers take nothing more.
     quit: AtomicBool,
@@ -130,7 +133,7 @@ enum Message<T> {
 }
 
 /// Run `compute(id)` for every position of `jobs` on `opts.threads` workers and hand the
-/// outputs to `sink(id, output)` in position order.
+/// outputs to `sink(id, &output)` in position order (the workers drop them afterwards).
 ///
 /// Workers check `stop` before taking a chunk. `sink` runs on the calling thread. On
 /// [`Outcome::Complete`] every worker has been joined; after a stop or an error, workers still
@@ -141,7 +144,7 @@ pub fn run_ordered<T, E>(
     opts: &Options,
     stop: &Arc<AtomicBool>,
     compute: Arc<dyn Fn(u64) -> T + Send + Sync>,
-    sink: &mut dyn FnMut(u64, T) -> Result<(), E>,
+    sink: &mut dyn FnMut(u64, &T) -> Result<(), E>,
 ) -> Result<Outcome, OrderedError<E>>
 where
     T: Send + 'static,
@@ -155,6 +158,7 @@ where
     let lookahead = (opts.lookahead as u64).max(chunk);
     let shared = Arc::new(Shared {
         state: Mutex::new((0, 0)),
+        delivered_chunks: Mutex::new(Vec::new()),
         moved: Condvar::new(),
         quit: AtomicBool::new(false),
     });
@@ -189,7 +193,7 @@ where
     result
 }
 
-fn give_up(shared: &Shared) {
+fn give_up<T>(shared: &Shared<T>) {
     shared.quit.store(true, Ordering::SeqCst);
     shared.moved.notify_all();
 }
@@ -201,7 +205,7 @@ fn join_all(handles: Vec<JoinHandle<()>>) {
 }
 
 fn worker<T>(
-    shared: &Shared,
+    shared: &Shared<T>,
     positions: &Positions,
     compute: &(dyn Fn(u64) -> T + Send + Sync),
     stop: &AtomicBool,
@@ -211,6 +215,11 @@ fn worker<T>(
 ) {
     let total = positions.len();
     loop {
+        let done = shared
+            .delivered_chunks
+            .lock()
+            .map(|mut d| std::mem::take(&mut *d));
+        drop(done);
         let start = {
             let Ok(mut st) = shared.state.lock() else {
                 return;
@@ -257,9 +266,9 @@ fn consume<T, E>(
     jobs: &Positions,
     grace: Duration,
     stop: &AtomicBool,
-    shared: &Shared,
+    shared: &Shared<T>,
     rx: &Receiver<Message<T>>,
-    sink: &mut dyn FnMut(u64, T) -> Result<(), E>,
+    sink: &mut dyn FnMut(u64, &T) -> Result<(), E>,
 ) -> Result<Outcome, OrderedError<E>> {
     let total = jobs.len();
     // chunks by their first position (chunks start at multiples of the chunk size)
@@ -286,9 +295,12 @@ fn consume<T, E>(
                 pending.insert(pos, outs);
                 let before = delivered;
                 while let Some(outs) = pending.remove(&delivered) {
-                    for v in outs {
+                    for v in &outs {
                         sink(jobs.id(delivered), v).map_err(OrderedError::Sink)?;
                         delivered += 1;
+                    }
+                    if let Ok(mut d) = shared.delivered_chunks.lock() {
+                        d.push(outs);
                     }
                 }
                 if delivered > before {
@@ -334,8 +346,8 @@ mod tests {
     ) -> (Vec<(u64, u64)>, Outcome) {
         let stop = Arc::new(AtomicBool::new(false));
         let mut got = Vec::new();
-        let mut sink = |id: u64, v: u64| -> Result<(), ()> {
-            got.push((id, v));
+        let mut sink = |id: u64, v: &u64| -> Result<(), ()> {
+            got.push((id, *v));
             Ok(())
         };
         let out = run_ordered(jobs, o, &stop, compute, &mut sink).unwrap();
@@ -379,7 +391,7 @@ mod tests {
             id
         });
         let stop = Arc::new(AtomicBool::new(false));
-        let mut sink = |_id: u64, _v: u64| -> Result<(), ()> {
+        let mut sink = |_id: u64, _v: &u64| -> Result<(), ()> {
             std::thread::sleep(Duration::from_micros(200)); // a slow writer
             delivered.fetch_add(1, Ordering::SeqCst);
             Ok(())
@@ -433,7 +445,7 @@ mod tests {
             id
         });
         let mut got = Vec::new();
-        let mut sink = |id: u64, _v: u64| -> Result<(), ()> {
+        let mut sink = |id: u64, _v: &u64| -> Result<(), ()> {
             got.push(id);
             Ok(())
         };
@@ -463,7 +475,7 @@ mod tests {
             id
         });
         let mut got = Vec::new();
-        let mut sink = |id: u64, _v: u64| -> Result<(), ()> {
+        let mut sink = |id: u64, _v: &u64| -> Result<(), ()> {
             got.push(id);
             Ok(())
         };
@@ -489,7 +501,7 @@ mod tests {
         let jobs = Positions::new(&[(0, 10_000)]);
         let stop = Arc::new(AtomicBool::new(false));
         let compute: Arc<dyn Fn(u64) -> u64 + Send + Sync> = Arc::new(|id| id);
-        let mut sink = |id: u64, _v: u64| -> Result<(), String> {
+        let mut sink = |id: u64, _v: &u64| -> Result<(), String> {
             if id == 17 {
                 Err("disk full".into())
             } else {
@@ -508,7 +520,7 @@ mod tests {
             assert!(id != 5, "boom");
             id
         });
-        let mut sink = |_id: u64, _v: u64| -> Result<(), ()> { Ok(()) };
+        let mut sink = |_id: u64, _v: &u64| -> Result<(), ()> { Ok(()) };
         let err = run_ordered(&jobs, &opts(2, 1, 4), &stop, compute, &mut sink).unwrap_err();
         assert!(matches!(err, OrderedError::WorkerPanic { job_id: 5 }));
     }

@@ -392,8 +392,8 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary, RunError> {
     let job_plan = Arc::new((plan.task.clone(), plan.grid.clone()));
     let compute: Arc<dyn Fn(u64) -> JobOutput + Send + Sync> =
         Arc::new(move |id| job_plan.0.run(id, &job_plan.1.point(id)));
-    let mut sink = |_id: u64, o: JobOutput| -> Result<(), DatasetError> {
-        writer.push(&o)?;
+    let mut sink = |_id: u64, o: &JobOutput| -> Result<(), DatasetError> {
+        writer.push(o)?;
         counters
             .rows
             .fetch_add(o.main.len() as u64, Ordering::Relaxed);
