@@ -52,14 +52,14 @@ impl Orbit {
         (0..self.dim).map(|c| self.amplitude(c)).fold(0.0, f64::max)
     }
 
-    fn to_vec(&self) -> Vec<f64> {
+    pub(crate) fn to_vec(&self) -> Vec<f64> {
         let mut y = self.profile.clone();
         y.push(self.period);
         y.push(self.param);
         y
     }
 
-    fn with(&self, y: &[f64]) -> Self {
+    pub(crate) fn with(&self, y: &[f64]) -> Self {
         let n = self.profile.len();
         Self {
             mesh: self.mesh.clone(),
@@ -227,7 +227,7 @@ pub struct HopfStart {
     pub amplitude: f64,
 }
 
-enum Extra<'a> {
+pub(crate) enum Extra<'a> {
     /// `⟨W v, y − y0⟩ = 0`
     Arclength { wv: &'a [f64], y0: &'a [f64] },
     /// `p = p0`
@@ -237,18 +237,18 @@ enum Extra<'a> {
 /// The Newton machinery for one mesh.
 pub(crate) struct Corrector<'p, P: Problem + ?Sized> {
     prob: &'p P,
-    mesh: Mesh,
-    lay: Layout,
+    pub mesh: Mesh,
+    pub lay: Layout,
     scratch: Scratch,
     entries: Vec<Entry>,
-    triplets: Vec<(u32, u32, f64)>,
+    pub triplets: Vec<(u32, u32, f64)>,
     res: Vec<f64>,
-    solver: SparseSolver,
+    pub solver: SparseSolver,
     floquet_solver: SparseSolver,
-    tol: f64,
-    max_newton: usize,
+    pub tol: f64,
+    pub max_newton: usize,
     /// weights of the continuation inner product
-    w: Vec<f64>,
+    pub w: Vec<f64>,
     pub iterations: usize,
 }
 
@@ -277,11 +277,11 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
         }
     }
 
-    fn set_mesh(&mut self, mesh: Mesh) {
+    pub fn set_mesh(&mut self, mesh: Mesh) {
         self.mesh = mesh;
     }
 
-    fn dot_w(&self, a: &[f64], b: &[f64]) -> f64 {
+    pub fn dot_w(&self, a: &[f64], b: &[f64]) -> f64 {
         a.iter()
             .zip(b)
             .zip(&self.w)
@@ -289,7 +289,7 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
             .sum()
     }
 
-    fn normalise(&self, v: &mut [f64]) {
+    pub fn normalise(&self, v: &mut [f64]) {
         let n = self.dot_w(v, v).sqrt();
         for x in v.iter_mut() {
             *x /= n;
@@ -297,7 +297,7 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
     }
 
     /// Assemble `F(y)` (all `n` rows) and, when `jac`, the triplets of `F'(y)`.
-    fn system(
+    pub fn system(
         &mut self,
         y: &[f64],
         prow: &[f64],
@@ -389,7 +389,7 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
     }
 
     /// Size of the sparse system: the unknowns plus the two chains of partial sums.
-    fn n_aug(&self) -> usize {
+    pub fn n_aug(&self) -> usize {
         self.lay.n() + 2 * self.mesh.intervals()
     }
 
@@ -460,12 +460,12 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
         Ok(v)
     }
 
-    fn weighted(&self, v: &[f64]) -> Vec<f64> {
+    pub fn weighted(&self, v: &[f64]) -> Vec<f64> {
         v.iter().zip(&self.w).map(|(a, w)| a * w).collect()
     }
 
     /// Floquet multipliers at `y` (assembles the Jacobian with wrap counts).
-    fn floquet(&mut self, y: &[f64]) -> Option<Floquet> {
+    pub fn floquet(&mut self, y: &[f64]) -> Option<Floquet> {
         let lay = self.lay;
         let np = lay.n_profile;
         assemble(
@@ -482,7 +482,7 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
         from_entries(&self.mesh, lay.d, &self.entries, &mut self.floquet_solver)
     }
 
-    fn phase(&self, reference: &[f64]) -> (Vec<f64>, f64) {
+    pub fn phase(&self, reference: &[f64]) -> (Vec<f64>, f64) {
         let np = self.lay.n_profile;
         let prow = phase_row(&self.mesh, self.lay.d, &reference[..np]);
         let pref = prow.iter().zip(&reference[..np]).map(|(a, b)| a * b).sum();
@@ -515,7 +515,7 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
     }
 }
 
-fn check_options(opts: &Options) -> Result<(), PeriodicError> {
+pub(crate) fn check_options(opts: &Options) -> Result<(), PeriodicError> {
     let bad = |name: &'static str, value: f64, allowed: &'static str| {
         Err(PeriodicError::InvalidOption {
             name,
@@ -570,7 +570,10 @@ fn check_options(opts: &Options) -> Result<(), PeriodicError> {
     Ok(())
 }
 
-fn check_orbit<P: Problem + ?Sized>(prob: &P, orbit: &Orbit) -> Result<(), PeriodicError> {
+pub(crate) fn check_orbit<P: Problem + ?Sized>(
+    prob: &P,
+    orbit: &Orbit,
+) -> Result<(), PeriodicError> {
     let d = prob.dim();
     if orbit.dim != d {
         return Err(PeriodicError::DimensionMismatch {
@@ -911,11 +914,7 @@ fn run<P: Problem + ?Sized>(
             });
             break EndReason::Hopf { param: ph };
         }
-        if it <= 3 && angle < 0.5 * opts.max_angle {
-            h = (h * 1.5).min(opts.step_max);
-        } else if it >= 6 {
-            h = (h * 0.6).max(opts.step_min);
-        }
+        h = next_step(h, it, angle, opts);
     };
     stats.newton_iterations = c.iterations;
     stats.symbolic_factorisations = c.solver.symbolic_count;
@@ -925,6 +924,18 @@ fn run<P: Problem + ?Sized>(
         end,
         stats,
     })
+}
+
+/// The next step from the Newton count and the tangent angle of the accepted one: ×1.5 (up
+/// to `step_max`) after an easy step, ×0.6 (down to `step_min`) after a hard one.
+pub(crate) fn next_step(h: f64, it: usize, angle: f64, opts: &Options) -> f64 {
+    if it <= 3 && angle < 0.5 * opts.max_angle {
+        (h * 1.5).min(opts.step_max)
+    } else if it >= 6 {
+        (h * 0.6).max(opts.step_min)
+    } else {
+        h
+    }
 }
 
 /// Equidistribute the mesh for the last point when its error indicators are uneven
@@ -938,23 +949,38 @@ fn adapt<P: Problem + ?Sized>(
     opts: &Options,
     stats: &mut Stats,
 ) {
-    let np = c.lay.n_profile;
-    let d = c.lay.d;
     let (Some(y), Some(t)) = (states.last_mut(), tangents.last_mut()) else {
         return;
     };
-    if c.mesh.equidistribution_ratio(&y[..np], d) <= opts.adapt_threshold {
+    let Some(new) = remesh(c, opts, &mut [y, t]) else {
         return;
-    }
-    let new = c.mesh.adapted(&y[..np], d, opts.max_interval_ratio);
-    let ny = c.mesh.interpolate_onto(&y[..np], d, &new);
-    let nt = c.mesh.interpolate_onto(&t[..np], d, &new);
-    y[..np].copy_from_slice(&ny);
-    t[..np].copy_from_slice(&nt);
-    c.set_mesh(new.clone());
+    };
     c.normalise(t);
     template.mesh = new;
     stats.mesh_adaptations += 1;
+}
+
+/// When the error indicators of the profile of `vectors[0]` are uneven (largest over mean
+/// above [`Options::adapt_threshold`]), equidistribute the corrector's mesh for it and
+/// interpolate the profile part of every vector onto the new mesh; returns the new mesh.
+pub(crate) fn remesh<P: Problem + ?Sized>(
+    c: &mut Corrector<'_, P>,
+    opts: &Options,
+    vectors: &mut [&mut Vec<f64>],
+) -> Option<Mesh> {
+    let np = c.lay.n_profile;
+    let d = c.lay.d;
+    let y = vectors.first()?;
+    if c.mesh.equidistribution_ratio(&y[..np], d) <= opts.adapt_threshold {
+        return None;
+    }
+    let new = c.mesh.adapted(&y[..np], d, opts.max_interval_ratio);
+    for v in vectors.iter_mut() {
+        let nv = c.mesh.interpolate_onto(&v[..np], d, &new);
+        v[..np].copy_from_slice(&nv);
+    }
+    c.set_mesh(new.clone());
+    Some(new)
 }
 
 /// Refine a special point between `base` (tangent `v`) and the point at arclength `h`.

@@ -61,6 +61,7 @@
 mod branch;
 mod colloc;
 pub mod floquet;
+pub mod fold;
 mod linalg;
 pub mod mesh;
 mod problem;
@@ -70,8 +71,13 @@ pub use branch::{
     continue_from_hopf, continue_orbit, correct, floquet, hopf_guess,
 };
 pub use floquet::Floquet;
+pub use fold::{
+    FoldCurve, FoldEnd, FoldOptions, FoldPoint, FoldTest, continue_fold, correct_fold, fold_test,
+};
 pub use mesh::Mesh;
-pub use problem::{AutoDiffProblem, DUAL_DIRECTIONS, Dual, GenericProblem, Problem};
+pub use problem::{
+    AutoDiffProblem, DUAL_DIRECTIONS, Dual, GenericProblem, GenericProblem2, Problem,
+};
 
 /// Numerical options of the collocation and the continuation, with documented defaults.
 #[derive(Clone, Debug, PartialEq)]

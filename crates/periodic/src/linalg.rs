@@ -90,6 +90,13 @@ impl SparseSolver {
         }
     }
 
+    /// Solve `Aᵀ x = b` in place for the columns of `b`.
+    pub fn solve_transpose_in_place(&self, b: &mut Mat<f64>) {
+        if let Some(lu) = &self.lu {
+            lu.solve_transpose_in_place_with_conj(Conj::No, b.as_mut());
+        }
+    }
+
     /// Solve `A x = b` for one right-hand side, in place.
     pub fn solve_vec(&self, b: &mut [f64]) {
         let mut m = Mat::from_fn(b.len(), 1, |i, _| b[i]);

@@ -77,6 +77,20 @@ impl Basis {
         }
     }
 
+    /// `ℓ_j(θ)` for every `j` over any scalar (for derivatives with respect to `θ`).
+    pub fn eval_generic<T: normal_form::Scalar>(&self, theta: T, l: &mut [T]) {
+        let n = self.m + 1;
+        for (j, lj) in l.iter_mut().enumerate().take(n) {
+            let mut val = T::cst(self.bary[j]);
+            for k in 0..n {
+                if k != j {
+                    val = val * (theta - self.nodes[k]);
+                }
+            }
+            *lj = val;
+        }
+    }
+
     /// `ℓ_j(θ)`, `ℓ_j'(θ)`, `ℓ_j''(θ)` for every `j`.
     pub fn eval2(&self, theta: f64, l: &mut [f64], dl: &mut [f64], d2l: &mut [f64]) {
         let n = self.m + 1;

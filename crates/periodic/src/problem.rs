@@ -276,3 +276,59 @@ impl<G: GenericProblem> Problem for AutoDiffProblem<G> {
         self.0.delayed_components()
     }
 }
+
+/// A right-hand side with two parameters `p = (p1, p2)`, written once over any [`Scalar`]
+/// (delays included), for the continuation of folds of periodic orbits in two parameters
+/// ([`crate::fold`]): first and second derivatives with respect to the states and both
+/// parameters come from evaluations on dual and hyper-dual numbers.
+///
+/// `p1` is the parameter of the one-parameter branches the folds lie on, `p2` the second
+/// parameter of the fold curve.
+pub trait GenericProblem2 {
+    /// State dimension `d`.
+    fn dim(&self) -> usize;
+    /// Number of delays `K`.
+    fn n_delays(&self) -> usize;
+    /// The delays `τ_k(p1, p2)` over any scalar (constant ones as `T::cst`).
+    fn delays_generic<T: Scalar>(&self, p: [T; 2], tau: &mut [T]);
+    /// `f = f(x, xd, p1, p2)` over any scalar type.
+    fn rhs_generic<T: Scalar>(&self, x: &[T], xd: &[T], p: [T; 2], f: &mut [T]);
+    /// As [`Problem::delayed_components`].
+    fn delayed_components(&self) -> Vec<bool> {
+        vec![true; self.dim()]
+    }
+}
+
+/// The one-parameter problem in `p1` of a [`GenericProblem2`] at a fixed `p2` (settable, so
+/// one collocation corrector serves a whole fold curve).
+pub(crate) struct FixedSecond<'a, G> {
+    pub problem: &'a G,
+    pub p2: std::cell::Cell<f64>,
+}
+
+impl<G: GenericProblem2> GenericProblem for FixedSecond<'_, G> {
+    fn dim(&self) -> usize {
+        self.problem.dim()
+    }
+    fn n_delays(&self) -> usize {
+        self.problem.n_delays()
+    }
+    fn delays(&self, p: f64, tau: &mut [f64], dtau_dp: &mut [f64]) {
+        let mut t = vec![Dual::cst(0.0); tau.len()];
+        self.problem.delays_generic(
+            [Dual::variable(p, Some(0)), Dual::cst(self.p2.get())],
+            &mut t,
+        );
+        for ((a, b), v) in tau.iter_mut().zip(dtau_dp.iter_mut()).zip(&t) {
+            *a = v.v;
+            *b = v.d[0];
+        }
+    }
+    fn rhs_generic<T: Scalar>(&self, x: &[T], xd: &[T], p: T, f: &mut [T]) {
+        self.problem
+            .rhs_generic(x, xd, [p, T::cst(self.p2.get())], f);
+    }
+    fn delayed_components(&self) -> Vec<bool> {
+        self.problem.delayed_components()
+    }
+}
