@@ -36,6 +36,7 @@
 pub mod bautin;
 pub mod charts;
 pub mod criticality;
+pub mod fold_curve;
 pub mod friction;
 pub mod hopf;
 pub mod linearization;

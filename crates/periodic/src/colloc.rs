@@ -97,6 +97,18 @@ pub(crate) enum AssembleError {
     BadPeriod,
 }
 
+/// `s` as `sm + w` with `sm ∈ [0, 1)` and `w` whole: the point in the period and its wrap.
+#[inline]
+pub(crate) fn wrap(s: f64) -> (f64, f64) {
+    let mut w = s.floor();
+    let mut sm = s - w;
+    if sm >= 1.0 {
+        sm -= 1.0;
+        w += 1.0;
+    }
+    (sm, w)
+}
+
 /// Residual rows (collocation, periodicity) into `res` (length `n_profile`) and, when `jac` is
 /// given, the Jacobian entries (with respect to `u`, `T`, `p`).
 #[allow(clippy::too_many_arguments)]
@@ -147,13 +159,7 @@ pub(crate) fn assemble<P: Problem + ?Sized>(
             }
             // delayed states
             for kk in 0..k {
-                let sk = c - sc.tau[kk] / period;
-                let mut w = sk.floor();
-                let mut sm = sk - w;
-                if sm >= 1.0 {
-                    sm -= 1.0;
-                    w += 1.0;
-                }
+                let (sm, w) = wrap(c - sc.tau[kk] / period);
                 let (id, th) = mesh.locate(sm);
                 let hd = mesh.h(id);
                 let entry = &mut sc.delayed[kk];

@@ -46,7 +46,7 @@
 use crate::branch::{
     Corrector, Extra, Orbit, Stats, check_options, check_orbit, next_step, remesh,
 };
-use crate::colloc::Layout;
+use crate::colloc::{Layout, wrap};
 use crate::floquet::Floquet;
 use crate::mesh::Mesh;
 use crate::problem::{AutoDiffProblem, FixedSecond, GenericProblem2};
@@ -246,22 +246,7 @@ impl Div for Hyper {
         self * o.chain(r, -r * r, 2.0 * r * r * r)
     }
 }
-impl Add<f64> for Hyper {
-    type Output = Self;
-    #[inline]
-    fn add(mut self, o: f64) -> Self {
-        self.v += o;
-        self
-    }
-}
-impl Sub<f64> for Hyper {
-    type Output = Self;
-    #[inline]
-    fn sub(mut self, o: f64) -> Self {
-        self.v -= o;
-        self
-    }
-}
+crate::problem::f64_shift_ops!(Hyper);
 impl Mul<f64> for Hyper {
     type Output = Self;
     #[inline]
@@ -272,13 +257,6 @@ impl Mul<f64> for Hyper {
             b: self.b.map(|x| x * o),
             c: self.c.map(|x| x * o),
         }
-    }
-}
-impl Div<f64> for Hyper {
-    type Output = Self;
-    #[inline]
-    fn div(self, o: f64) -> Self {
-        self * (1.0 / o)
     }
 }
 impl Scalar for Hyper {
@@ -392,13 +370,7 @@ fn second_order<G: GenericProblem2>(
                 }
             }
             for (kk, wk) in where_k.iter_mut().enumerate() {
-                let sk = c - sc.tau0[kk] / period;
-                let mut w = sk.floor();
-                let mut sm = sk - w;
-                if sm >= 1.0 {
-                    sm -= 1.0;
-                    w += 1.0;
-                }
+                let (sm, w) = wrap(c - sc.tau0[kk] / period);
                 let (id, _) = mesh.locate(sm);
                 *wk = (id, c - w - mesh.points()[id]);
                 for j in 0..=m {
@@ -495,6 +467,16 @@ enum Extra2<'a> {
     FixParam2(f64),
 }
 
+/// The solves with the bordered matrix `M` at one point.
+struct Bordered {
+    /// `M⁻¹ e_last` (over `u, T, p1`).
+    t: Vec<f64>,
+    /// `∇g` over `(u, T, p1, p2)`.
+    grad: Vec<f64>,
+    /// `∂F/∂p2`.
+    fp2: Vec<f64>,
+}
+
 /// What one converged Newton correction of the fold system leaves for the tangent.
 struct Last {
     /// `M⁻¹ e_last` (unnormalised one-parameter tangent).
@@ -548,7 +530,7 @@ impl<'v, 'p, G: GenericProblem2> FoldCorrector<'v, 'p, G> {
         pref: f64,
         border: &[f64],
         full: &mut Vec<f64>,
-    ) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), PeriodicError> {
+    ) -> Result<Bordered, PeriodicError> {
         let n1 = self.n1();
         let np = self.c.lay.n_profile;
         let na = self.c.n_aug();
@@ -596,7 +578,7 @@ impl<'v, 'p, G: GenericProblem2> FoldCorrector<'v, 'p, G> {
         for v in grad.iter_mut() {
             *v = -*v;
         }
-        Ok((t, grad, fp2))
+        Ok(Bordered { t, grad, fp2 })
     }
 
     /// Newton on `(F, Ψ, g, extra) = 0` from `yy`, phase against `(prow, pref)`.
@@ -613,7 +595,7 @@ impl<'v, 'p, G: GenericProblem2> FoldCorrector<'v, 'p, G> {
         let mut full = Vec::with_capacity(n1);
         for it in 1..=self.c.max_newton {
             let border = self.c.weighted(&self.null);
-            let (t, grad, fp2) = self.test(yy, prow, pref, &border, &mut full)?;
+            let Bordered { t, grad, fp2 } = self.test(yy, prow, pref, &border, &mut full)?;
             let g = t[n1 - 1];
             let mut rhs = faer::Mat::<f64>::zeros(na, 2);
             for r in 0..=np {
@@ -820,7 +802,7 @@ fn initial_null<G: GenericProblem2>(
     let mut full = Vec::new();
     for _ in 0..2 {
         let border = fc.c.weighted(&fc.null);
-        let (mut t, _, _) = fc.test(yy, &prow, pref, &border, &mut full)?;
+        let mut t = fc.test(yy, &prow, pref, &border, &mut full)?.t;
         fc.c.normalise(&mut t);
         fc.null = t;
     }
@@ -862,10 +844,10 @@ pub fn fold_test<G: GenericProblem2>(
     let mut yy = orbit.to_vec();
     yy.push(param2);
     let mut full = Vec::new();
-    let (t, gradient, _) = fc.test(&yy, &prow, pref, border, &mut full)?;
+    let b = fc.test(&yy, &prow, pref, border, &mut full)?;
     Ok(FoldTest {
-        value: t[n1 - 1],
-        gradient,
+        value: b.t[n1 - 1],
+        gradient: b.grad,
     })
 }
 

@@ -14,7 +14,9 @@
 //! * [`floquet`](crate::floquet()) — Floquet multipliers from the same collocation Jacobian
 //!   (the discretised monodromy operator);
 //! * special points along a branch: folds, period doublings, tori, the arrival at a Hopf
-//!   point; folds and period doublings refined as roots of test functions.
+//!   point; folds and period doublings refined as roots of test functions;
+//! * [`fold`] — folds of cycles continued in two parameters ([`GenericProblem2`],
+//!   [`continue_fold`], [`correct_fold`]) up to a generalized Hopf point, a cusp or the box.
 //!
 //! The Newton matrix is assembled exactly (one AD evaluation per collocation point) and
 //! factorised by faer's sparse LU; the two dense rows (phase and arclength conditions) enter

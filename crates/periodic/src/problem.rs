@@ -59,6 +59,37 @@ pub trait GenericProblem {
     }
 }
 
+/// `+ f64`, `− f64` (on the value) and `/ f64` (as `· (1/f64)`) for a dual-number type with a
+/// value field `v` and a `Mul<f64>`.
+macro_rules! f64_shift_ops {
+    ($t:ty) => {
+        impl std::ops::Add<f64> for $t {
+            type Output = Self;
+            #[inline]
+            fn add(mut self, o: f64) -> Self {
+                self.v += o;
+                self
+            }
+        }
+        impl std::ops::Sub<f64> for $t {
+            type Output = Self;
+            #[inline]
+            fn sub(mut self, o: f64) -> Self {
+                self.v -= o;
+                self
+            }
+        }
+        impl std::ops::Div<f64> for $t {
+            type Output = Self;
+            #[inline]
+            fn div(self, o: f64) -> Self {
+                self * (1.0 / o)
+            }
+        }
+    };
+}
+pub(crate) use f64_shift_ops;
+
 /// Number of simultaneous directions of a [`Dual`].
 pub const DUAL_DIRECTIONS: usize = 8;
 
@@ -144,22 +175,7 @@ impl Neg for Dual {
         }
     }
 }
-impl Add<f64> for Dual {
-    type Output = Self;
-    #[inline]
-    fn add(mut self, o: f64) -> Self {
-        self.v += o;
-        self
-    }
-}
-impl Sub<f64> for Dual {
-    type Output = Self;
-    #[inline]
-    fn sub(mut self, o: f64) -> Self {
-        self.v -= o;
-        self
-    }
-}
+f64_shift_ops!(Dual);
 impl Mul<f64> for Dual {
     type Output = Self;
     #[inline]
@@ -170,14 +186,6 @@ impl Mul<f64> for Dual {
         }
     }
 }
-impl Div<f64> for Dual {
-    type Output = Self;
-    #[inline]
-    fn div(self, o: f64) -> Self {
-        self * (1.0 / o)
-    }
-}
-
 impl Scalar for Dual {
     #[inline]
     fn cst(v: f64) -> Self {

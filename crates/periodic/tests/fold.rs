@@ -90,7 +90,7 @@ fn radius(o: &Orbit) -> f64 {
 }
 
 /// A fold corrected at fixed p2 from a perturbed circle lands on `p1 = −p2²/4`, `r² = p2/2`,
-/// `T = 2π`, with the error of the collocation (degree 5, 24 intervals: ~1e-9).
+/// `T = 2π`, with the error of the collocation (degree 5, 24 intervals: measured ≤ 3e-11).
 #[test]
 fn bautin_fold_corrected_at_fixed_p2() {
     let prob = Circles {

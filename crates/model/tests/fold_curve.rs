@@ -1,0 +1,293 @@
+//! Fold-of-cycles curves of eq. (7) in (vb, kc1) at t1 = 0.75: a curve point against the
+//! independently refined fold of a one-parameter branch, the curve's end against the
+//! generalized Hopf point of `model::bautin`, the test function's gradient against finite
+//! differences, and bad options.
+//!
+//! The mesh is uniform (no adaptation) with 40 intervals of degree 4, so that the curve and
+//! the one-parameter branches solve the same discrete equations and the debug profile runs it
+//! in seconds; the L = 80 figures are in docs/perf/periodic.md
+//! (`cargo run --release -p model --example fold_curve`).
+
+use model::Params;
+use model::bautin::{BautinOptions, bautin_point};
+use model::fold_curve::{CurveEnd, FoldCurveOptions, Leg, LuGreFold, LuGreFoldCurve, fold_curves};
+use model::periodic_orbit::{PeriodicOrbitOptions, Start, periodic_orbit_branches};
+use periodic::{FoldEnd, FoldOptions, SpecialKind};
+use std::sync::OnceLock;
+
+/// The exact law: `bautin_point` is computed for it, and these pure-slip folds need no
+/// smoothing (ε = 1e-4 moves the generalized Hopf point by 1e-5 in kc1).
+const EPS: f64 = 0.0;
+
+fn paper(kc1: f64) -> Params {
+    Params {
+        kc1,
+        t1: 0.75,
+        ..Params::paper()
+    }
+}
+
+fn numerics() -> periodic::Options {
+    periodic::Options {
+        intervals: 40,
+        adapt: false,
+        multipliers: false,
+        max_points: 200,
+        ..Default::default()
+    }
+}
+
+fn branch_options() -> PeriodicOrbitOptions {
+    PeriodicOrbitOptions {
+        range: (0.12, 0.2),
+        start: Start::Upper,
+        smoothing: EPS,
+        numerics: numerics(),
+        ..Default::default()
+    }
+}
+
+fn options() -> FoldCurveOptions {
+    FoldCurveOptions {
+        branch: branch_options(),
+        curve_param: "kc1".into(),
+        curve_range: (3.9, 9.0),
+        numerics: numerics(),
+        ..Default::default()
+    }
+}
+
+/// The curves through the upper fold at kc1 = 5 (computed once for all tests).
+fn curves() -> &'static Vec<LuGreFoldCurve> {
+    static C: OnceLock<Vec<LuGreFoldCurve>> = OnceLock::new();
+    C.get_or_init(|| {
+        let t = std::time::Instant::now();
+        let c = fold_curves(&paper(5.0), &options()).unwrap();
+        eprintln!("fold curves at kc1 = 5: {:.2} s", t.elapsed().as_secs_f64());
+        c
+    })
+}
+
+/// The refined upper fold of the one-parameter branch at `kc1`.
+fn one_parameter_fold(kc1: f64) -> f64 {
+    let b = periodic_orbit_branches(&paper(kc1), &branch_options()).unwrap();
+    let f = b[0]
+        .branch
+        .special
+        .iter()
+        .find(|s| s.kind == SpecialKind::Fold && s.refined)
+        .expect("a refined fold");
+    f.param
+}
+
+/// The fold curve from the kc1 = 5 fold, corrected at kc1 = 4 (the curve point nearest to it,
+/// corrected with kc1 fixed), against the fold of the one-parameter branch at kc1 = 4.
+#[test]
+fn curve_point_at_kc1_4_matches_the_one_parameter_fold() {
+    let c = &curves()[0];
+    assert!(
+        matches!(c.ends[0], CurveEnd::Ended(FoldEnd::LeftBox { param2, .. }) if param2 < 3.9),
+        "{:?}",
+        c.ends[0]
+    );
+    let down = c.legs[0].as_ref().unwrap();
+    let near = down
+        .points
+        .iter()
+        .min_by(|a, b| (a.param2 - 4.0).abs().total_cmp(&(b.param2 - 4.0).abs()))
+        .unwrap();
+    let prob = LuGreFold::new(paper(5.0), "vb", "kc1", EPS).unwrap();
+    let fo = FoldOptions {
+        numerics: numerics(),
+        ..FoldOptions::default()
+    };
+    let at4 = periodic::correct_fold(&prob, &near.orbit, 4.0, &fo).unwrap();
+    let want = one_parameter_fold(4.0);
+    eprintln!(
+        "kc1 = 4: curve vb {:.12} (from kc1 = {:.6}), one-parameter fold {want:.12}, diff {:e}",
+        at4.orbit.param,
+        near.param2,
+        at4.orbit.param - want
+    );
+    assert!((at4.orbit.param - want).abs() < 1e-8);
+    // and the start of the curve is the one-parameter fold at kc1 = 5
+    let start = c
+        .points
+        .iter()
+        .find(|p| p.leg == Leg::Up)
+        .expect("the start point");
+    assert_eq!(start.p2, 5.0);
+    assert!(
+        (start.p1 - c.start_p1).abs() < 1e-8,
+        "{} {}",
+        start.p1,
+        c.start_p1
+    );
+    // vb decreases with kc1 along the curve, as for the one-parameter folds
+    assert!(
+        c.points
+            .windows(2)
+            .all(|w| w[1].p2 > w[0].p2 && w[1].p1 < w[0].p1)
+    );
+}
+
+/// Towards larger kc1 the curve ends at the generalized Hopf point of `bautin_point`: the
+/// amplitude goes to zero and the end, extrapolated, lies on the upper Hopf curve where
+/// l1 = 0, with l2 < 0.
+#[test]
+fn curve_ends_at_the_generalized_hopf_point() {
+    let c = &curves()[0];
+    let CurveEnd::Ended(FoldEnd::GeneralizedHopf { param, param2, .. }) = c.ends[1] else {
+        panic!("up end {:?}", c.ends[1]);
+    };
+    assert_eq!(c.ends[1].class(), "generalized_hopf");
+    let b = bautin_point(&paper(5.0), &BautinOptions::default()).unwrap();
+    let gh = &c.generalized_hopf[0];
+    eprintln!(
+        "GH end: kc1 {param2:.8} vb {param:.9} ω {:.8}; bautin_point kc1 {:.8} vb {:.9} ω {:.8}; \
+         diffs {:.1e} {:.1e} {:.1e}; Hopf vb at the end {:.9}, l1 {:.2e} (scale {:.2e}), l2 {:.4e} \
+         (bautin {:.4e}); last amplitude {:.2e}",
+        gh.omega,
+        b.kc1,
+        b.vb,
+        b.omega,
+        param2 - b.kc1,
+        param - b.vb,
+        gh.omega - b.omega,
+        gh.hopf_p1,
+        gh.l1,
+        gh.l1_scale,
+        gh.l2,
+        b.l2,
+        c.points.last().unwrap().amplitude,
+    );
+    assert_eq!(gh.status, "ok");
+    assert!((param2 - b.kc1).abs() < 1e-6);
+    assert!((param - b.vb).abs() < 1e-9);
+    assert!((gh.omega - b.omega).abs() < 1e-7);
+    assert!((gh.hopf_p1 - param).abs() < 1e-8);
+    assert!(
+        gh.l1.abs() < 1e-8 * gh.l1_scale,
+        "{} {}",
+        gh.l1,
+        gh.l1_scale
+    );
+    assert!(gh.l2 < 0.0 && (gh.l2 - b.l2).abs() < 1e-2 * b.l2.abs());
+    // the amplitude decreases monotonically towards the end
+    let up: Vec<_> = c.points.iter().filter(|p| p.leg == Leg::Up).collect();
+    assert!(up.windows(2).all(|w| w[1].amplitude < w[0].amplitude));
+    assert!(up.iter().all(|p| !p.stick));
+}
+
+/// The exact gradient of the LuGre test function against central differences, at a fold
+/// point perturbed off the fold.
+#[test]
+fn lugre_test_function_gradient_matches_finite_differences() {
+    let c = &curves()[0];
+    let pt = &c.legs[1].as_ref().unwrap().points[2];
+    let prob = LuGreFold::new(paper(5.0), "vb", "kc1", EPS).unwrap();
+    let mut base = pt.orbit.clone();
+    base.param += 1e-3;
+    let np = base.profile.len();
+    let border: Vec<f64> = (0..np + 2)
+        .map(|i| 1.0 / (np as f64) * (1.0 + 0.5 * (i as f64 * 0.37).sin()))
+        .collect();
+    let g = |o: &periodic::Orbit, q: f64| {
+        periodic::fold_test(&prob, o, q, &pt.orbit, &border)
+            .unwrap()
+            .value
+    };
+    let exact = periodic::fold_test(&prob, &base, pt.param2, &pt.orbit, &border).unwrap();
+    let dir: Vec<f64> = (0..np).map(|i| 1e-3 * (i as f64 * 0.91).cos()).collect();
+    for k in 0..4 {
+        let h = [1e-5, 1e-6, 1e-6, 1e-5][k];
+        let shift = |s: f64| {
+            let mut o = base.clone();
+            let mut q = pt.param2;
+            match k {
+                0 => o
+                    .profile
+                    .iter_mut()
+                    .zip(&dir)
+                    .for_each(|(v, d)| *v += s * d),
+                1 => o.period += s,
+                2 => o.param += s,
+                _ => q += s,
+            }
+            (o, q)
+        };
+        let ((op, qp), (om, qm)) = (shift(h), shift(-h));
+        let fd = (g(&op, qp) - g(&om, qm)) / (2.0 * h);
+        let ex = match k {
+            0 => exact.gradient[..np]
+                .iter()
+                .zip(&dir)
+                .map(|(a, b)| a * b)
+                .sum::<f64>(),
+            _ => exact.gradient[np + k - 1],
+        };
+        eprintln!("direction {k}: exact {ex:.9e} fd {fd:.9e}");
+        assert!(
+            (ex - fd).abs() < 1e-5 * ex.abs().max(fd.abs()),
+            "direction {k}: {ex:e} vs {fd:e}"
+        );
+    }
+}
+
+/// Bad options are typed errors before any work.
+#[test]
+fn bad_fold_curve_options_are_errors() {
+    let p = paper(5.0);
+    let cases: Vec<(FoldCurveOptions, &str)> = vec![
+        (
+            FoldCurveOptions {
+                curve_param: "gain".into(),
+                ..options()
+            },
+            "unknown parameter `gain`",
+        ),
+        (
+            FoldCurveOptions {
+                curve_param: "vb".into(),
+                ..options()
+            },
+            "curve_param",
+        ),
+        (
+            FoldCurveOptions {
+                curve_range: (9.0, 3.0),
+                ..options()
+            },
+            "curve_range",
+        ),
+        (
+            FoldCurveOptions {
+                curve_range: (6.0, 9.0),
+                ..options()
+            },
+            "curve_param value",
+        ),
+        (
+            FoldCurveOptions {
+                end_amplitude: -1.0,
+                ..options()
+            },
+            "end_amplitude",
+        ),
+        (
+            FoldCurveOptions {
+                curve_param: "t1".into(),
+                curve_range: (0.0, 1.0),
+                ..options()
+            },
+            "curve_range",
+        ),
+    ];
+    for (o, want) in cases {
+        let e = fold_curves(&p, &o).expect_err(want);
+        assert!(e.to_string().contains(want), "{want}: {e}");
+        assert_eq!(e.class(), "invalid_input");
+    }
+    assert!(LuGreFold::new(p, "vb", "vb", 0.0).is_err());
+    assert!(LuGreFold::new(p, "vb", "kc1", -1.0).is_err());
+}
