@@ -1,7 +1,8 @@
 //! The fold-of-cycles curve of eq. (7) in (vb, kc1) at t1 = 0.75 through the upper fold of the
 //! kc1 = 5 branch, both ways, with timing; the curve corrected at kc1 = 4 against the
 //! one-parameter fold there, and its generalized Hopf end against `model::bautin`:
-//! `cargo run --release -p model --example fold_curve -- [smoothing] [intervals]`.
+//! `cargo run --release -p model --example fold_curve -- [smoothing] [intervals] [vb_min]`
+//! (vb_min 0.12 by default: the upper fold only; 0.02 adds the low-vb folds near sticking).
 
 use model::Params;
 use model::bautin::{BautinOptions, bautin_point};
@@ -13,6 +14,7 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let eps: f64 = args.first().and_then(|s| s.parse().ok()).unwrap_or(1e-4);
     let intervals: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(80);
+    let vb_min: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0.12);
     let paper = |kc1: f64| Params {
         kc1,
         t1: 0.75,
@@ -24,7 +26,7 @@ fn main() {
         ..Default::default()
     };
     let branch = PeriodicOrbitOptions {
-        range: (0.12, 0.2),
+        range: (vb_min, 0.2),
         start: Start::Upper,
         smoothing: eps,
         numerics: numerics.clone(),
@@ -45,6 +47,12 @@ fn main() {
         }
     };
     let el = t.elapsed().as_secs_f64();
+    let total: usize = curves.iter().map(|c| c.points.len()).sum();
+    println!(
+        "{} curves, {total} points in {el:.3} s with the branch ({:.2} ms per curve point)",
+        curves.len(),
+        1e3 * el / total.max(1) as f64
+    );
     for c in &curves {
         let n = c.points.len();
         let newton: usize = c
@@ -54,13 +62,12 @@ fn main() {
             .map(|l| l.stats.newton_iterations)
             .sum();
         println!(
-            "curve {} (branch {}, start vb {:.10}): {n} points, ends {} / {}; {el:.3} s with the branch ({:.2} ms/point); {newton} Newton iterations",
+            "curve {} (branch {}, start vb {:.10}): {n} points, ends {} / {}; {newton} Newton iterations",
             c.id,
             c.branch,
             c.start_p1,
             c.ends[0].class(),
             c.ends[1].class(),
-            1e3 * el / n as f64,
         );
         for (k, l) in c.legs.iter().enumerate() {
             if let Some(l) = l {
@@ -86,16 +93,26 @@ fn main() {
             };
             if let Some(near) = near {
                 let at4 = correct_fold(&prob, &near.orbit, 4.0, &fo);
-                let one = periodic_orbit_branches(&paper(4.0), &branch)
-                    .ok()
-                    .and_then(|b| {
-                        b[0].branch
-                            .special
-                            .iter()
-                            .find(|s| s.kind == SpecialKind::Fold)
+                let folds: Vec<f64> = periodic_orbit_branches(&paper(4.0), &branch)
+                    .map(|b| {
+                        b.iter()
+                            .flat_map(|b| &b.branch.special)
+                            .filter(|s| s.kind == SpecialKind::Fold)
                             .map(|s| s.param)
-                    });
-                if let (Ok(a), Some(o)) = (at4, one) {
+                            .collect()
+                    })
+                    .unwrap_or_default();
+                // the one-parameter fold nearest to the curve's
+                let near_fold = |v: f64| {
+                    folds
+                        .iter()
+                        .copied()
+                        .min_by(|x, y| (x - v).abs().total_cmp(&(y - v).abs()))
+                };
+                if let Some((a, o)) = at4
+                    .ok()
+                    .and_then(|a| near_fold(a.orbit.param).map(|o| (a, o)))
+                {
                     println!(
                         "  kc1 = 4: curve vb {:.12}, one-parameter fold {o:.12}, difference {:.1e}",
                         a.orbit.param,
