@@ -272,6 +272,13 @@ pub struct LuGreFoldCurve {
     pub legs: [Option<periodic::FoldCurve>; 2],
 }
 
+impl LuGreFoldCurve {
+    /// How the leg of a point ended (the `end` column of its row).
+    pub fn end_of(&self, point: &FoldCurvePoint) -> &CurveEnd {
+        &self.ends[point.leg as usize]
+    }
+}
+
 /// Why [`fold_curves`] could not run (failures along a curve are [`CurveEnd::Failed`]).
 pub type FoldCurveError = PeriodicOrbitError;
 
@@ -424,6 +431,11 @@ fn leg(
     }
 }
 
+/// The points of a leg (none for a failed one).
+fn pts(c: &Option<periodic::FoldCurve>) -> &[periodic::FoldPoint] {
+    c.as_ref().map(|c| c.points.as_slice()).unwrap_or_default()
+}
+
 /// Fold-of-cycles curves through every refined fold on the one-parameter branches of `p`
 /// (in `opts.branch.param`), continued both ways in `(p1, opts.curve_param)`.
 pub fn fold_curves(
@@ -449,9 +461,6 @@ pub fn fold_curves(
     };
     let mut out = Vec::new();
     for (bi, b) in branches.iter().enumerate() {
-        fn pts(c: &Option<periodic::FoldCurve>) -> &[periodic::FoldPoint] {
-            c.as_ref().map(|c| c.points.as_slice()).unwrap_or_default()
-        }
         for sp in &b.branch.special {
             let (SpecialKind::Fold, Some(orbit)) = (sp.kind, &sp.orbit) else {
                 continue;

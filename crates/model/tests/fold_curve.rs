@@ -141,6 +141,11 @@ fn curve_ends_at_the_generalized_hopf_point() {
         panic!("up end {:?}", c.ends[1]);
     };
     assert_eq!(c.ends[1].class(), "generalized_hopf");
+    assert_eq!(
+        c.end_of(c.points.last().unwrap()).class(),
+        "generalized_hopf"
+    );
+    assert_eq!(c.end_of(&c.points[0]).class(), "left_box");
     let b = bautin_point(&paper(5.0), &BautinOptions::default()).unwrap();
     let gh = &c.generalized_hopf[0];
     eprintln!(
