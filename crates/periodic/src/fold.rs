@@ -33,7 +33,10 @@
 //! γ t` (`M z_r = (−F, −Ψ, 0)`, `M z_2 = (F_p2, 0, 0)`) the `g` row and the arclength row
 //! leave a 2 × 2 system for `(δp2, γ)` (block elimination with a nonsingular bordered matrix).
 //! Per Newton iteration: one assembly, one sparse LU, four solves (one transposed), one
-//! hyper-dual pass.
+//! hyper-dual pass. Newton stops when its step is below [`Options::tol`] (relative), or when
+//! the quadratic-convergence estimate of the next step, `δ_k³/δ_{k−1}²` (with `δ_k ≤ δ_{k−1}/10`),
+//! is a hundred times below it, and the residual of `(F, Ψ)` is below it: the factorisation
+//! that would only confirm convergence is saved (the numeric LU is three quarters of the cost).
 //!
 //! Ends of a curve: the orbit's size falls below [`FoldOptions::end_amplitude`] while
 //! decreasing (the curve approaches a generalized Hopf (Bautin) point on a Hopf curve; the
@@ -92,7 +95,7 @@ pub struct FoldPoint {
     pub param2: f64,
     /// `(p1, p2)` components of the unit tangent of the curve (weighted norm).
     pub tangent: (f64, f64),
-    /// The test function `g` at the point (0 at a fold; the Newton residual).
+    /// The test function `g` at the last Newton iterate (0 at a fold; the Newton residual).
     pub test: f64,
     /// Newton iterations used.
     pub newton_iterations: usize,
@@ -593,6 +596,7 @@ impl<'v, 'p, G: GenericProblem2> FoldCorrector<'v, 'p, G> {
         let np = self.c.lay.n_profile;
         let na = self.c.n_aug();
         let mut full = Vec::with_capacity(n1);
+        let mut prev_step = f64::INFINITY;
         for it in 1..=self.c.max_newton {
             let border = self.c.weighted(&self.null);
             let Bordered { t, grad, fp2 } = self.test(yy, prow, pref, &border, &mut full)?;
@@ -646,7 +650,13 @@ impl<'v, 'p, G: GenericProblem2> FoldCorrector<'v, 'p, G> {
             self.c.normalise(&mut nt);
             self.null = nt;
             let ymax = yy.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            if smax <= self.c.tol * (1.0 + ymax) {
+            let tol = self.c.tol * (1.0 + ymax);
+            // the step is below tolerance, or quadratic convergence (δ_{k+1} ≈ δ_k³/δ_{k−1}²)
+            // puts the next one a hundred times below it
+            let next = smax * (smax / prev_step).powi(2);
+            let converged = smax <= tol || (smax <= 0.1 * prev_step && next <= 0.01 * tol);
+            prev_step = smax;
+            if converged {
                 self.view.0.p2.set(yy[n1]);
                 self.c.system(
                     &yy[..n1],
@@ -657,7 +667,7 @@ impl<'v, 'p, G: GenericProblem2> FoldCorrector<'v, 'p, G> {
                     &mut full,
                 )?;
                 let r = full[..=np].iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                if r <= self.c.tol * (1.0 + ymax) {
+                if r <= tol {
                     return Ok((it, Last { t, z2, grad, g }));
                 }
             }

@@ -110,7 +110,15 @@ fn bautin_fold_corrected_at_fixed_p2() {
             f.test, f.newton_iterations
         );
         assert!(e1 < 1e-9 && er < 1e-9 && et < 1e-9, "{e1:e} {er:e} {et:e}");
-        assert!(f.test.abs() < 1e-8);
+        // the test function at the corrected point, bordered by the radial direction (the
+        // one-parameter tangent of the circle family there)
+        let mut border: Vec<f64> = f.orbit.profile.iter().map(|v| v / 121.0).collect();
+        border.extend([0.0, 0.0]);
+        let g = fold_test(&prob, &f.orbit, p2, &f.orbit, &border)
+            .unwrap()
+            .value;
+        eprintln!("g at the corrected fold {g:e} (last iterate {:e})", f.test);
+        assert!(g.abs() < 1e-9, "{g:e}");
         assert_eq!(f.param2, p2);
     }
 }
