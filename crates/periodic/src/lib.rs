@@ -14,7 +14,9 @@
 //! * [`floquet`](crate::floquet()) — Floquet multipliers from the same collocation Jacobian
 //!   (the discretised monodromy operator);
 //! * special points along a branch: folds, period doublings, tori, the arrival at a Hopf
-//!   point; folds and period doublings refined as roots of test functions.
+//!   point; folds and period doublings refined as roots of test functions;
+//! * [`fold`] — folds of cycles continued in two parameters ([`GenericProblem2`],
+//!   [`continue_fold`], [`correct_fold`]) up to a generalized Hopf point, a cusp or the box.
 //!
 //! The Newton matrix is assembled exactly (one AD evaluation per collocation point) and
 //! factorised by faer's sparse LU; the two dense rows (phase and arclength conditions) enter
@@ -61,6 +63,7 @@
 mod branch;
 mod colloc;
 pub mod floquet;
+pub mod fold;
 mod linalg;
 pub mod mesh;
 mod problem;
@@ -70,8 +73,13 @@ pub use branch::{
     continue_from_hopf, continue_orbit, correct, floquet, hopf_guess,
 };
 pub use floquet::Floquet;
+pub use fold::{
+    FoldCurve, FoldEnd, FoldOptions, FoldPoint, FoldTest, continue_fold, correct_fold, fold_test,
+};
 pub use mesh::Mesh;
-pub use problem::{AutoDiffProblem, DUAL_DIRECTIONS, Dual, GenericProblem, Problem};
+pub use problem::{
+    AutoDiffProblem, DUAL_DIRECTIONS, Dual, GenericProblem, GenericProblem2, Problem,
+};
 
 /// Numerical options of the collocation and the continuation, with documented defaults.
 #[derive(Clone, Debug, PartialEq)]
