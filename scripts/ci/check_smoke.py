@@ -15,7 +15,7 @@ import pyarrow.parquet as pq
 PARAMS = ["kc1", "t1", "vb", "n0", "xi", "sigma0", "sigma1", "sigma2", "mu_s", "mu_k", "vs"]
 STATUSES = {"ok", "invalid_param", "invalid_option", "no_convergence", "max_steps",
             "step_too_small", "not_finite", "normal_form", "skipped", "panic", "no_hopf_point",
-            "hopf_search_failed", "normal_form_failed", "singular"}
+            "hopf_search_failed", "normal_form_failed", "singular", "no_fold"}
 # kind -> (jobs, rows per job or None for "at least one", kind columns)
 EXPECTED = {
     "eigen": (12, 1, ["re1", "im1", "re2", "im2", "n_unstable", "stable", "nodes", "residual"]),
@@ -28,6 +28,8 @@ EXPECTED = {
     "continuation": (2, 6, ["amplitude", "direction", "step"]),
     "periodic_orbit": (1, None, ["start", "branch", "hopf_start", "point", "period", "amplitude",
                                  "mu_re", "mu_im", "mu_abs", "n_unstable", "stable", "special", "end"]),
+    "fold_curve": (1, None, ["curve", "branch", "start_param", "leg", "point", "period", "amplitude",
+                             "u_max", "u_min", "stick", "mu_abs", "end"]),
     "points": (6, 1, []),
 }
 
@@ -131,6 +133,23 @@ def main(root: Path):
             bif = pl.read_parquet(str(d / "bifurcations" / "*.parquet"))
             kinds = sorted(bif["special"].to_list())
             check(kinds.count("period_doubling") == 2 and "hopf" in kinds, f"periodic_orbit: specials {kinds}")
+        if kind == "fold_curve":
+            # three curves (the upper fold and the two low-vb folds), each one line in point
+            # order with its start fold at kc1 = 7; the upper one ends at the generalized Hopf
+            # point, written to generalized_hopf/ with l1 ~ 0 and l2 < 0
+            for c in range(3):
+                pts = ok.filter(pl.col("curve") == c).sort("point")
+                check(pts["point"].to_list() == list(range(pts.height)), f"fold_curve {c}: points 0..n")
+                check(7.0 in pts["kc1"].to_list(), f"fold_curve {c}: starts at kc1 = 7")
+            ends = duckdb.sql(f"SELECT DISTINCT curve, leg, \"end\" FROM read_parquet('{glob}') ORDER BY 1, 2").fetchall()
+            check((0, "up", "generalized_hopf") in ends, f"fold_curve: ends {ends}")
+            gh = pl.read_parquet(str(d / "generalized_hopf" / "*.parquet"))
+            check(gh.height == 1 and abs(gh["kc1"][0] - 7.40) < 0.01, f"fold_curve: generalized Hopf {gh}")
+            check(abs(gh["l1"][0]) < 1e-3 * gh["l1_scale"][0] and gh["l2"][0] < 0, "fold_curve: l1 ~ 0, l2 < 0")
+            hp = pl.read_parquet(str(d / "hopf_points" / "*.parquet"))
+            ks = sorted(set(hp["kc1"].to_list()))
+            check(len(ks) == 5 and all(abs(a - b) < 1e-12 for a, b in zip(ks, [6.8, 7.0, 7.2, 7.4, 7.6])),
+                  f"fold_curve: Hopf samples {ks}")
     if failures:
         print(f"{len(failures)} check(s) failed")
         sys.exit(1)

@@ -3,7 +3,7 @@
 use crate::util::*;
 use std::collections::BTreeSet;
 
-const KINDS: [(&str, &[&str]); 7] = [
+const KINDS: [(&str, &[&str]); 8] = [
     (
         "eigen",
         &[
@@ -48,6 +48,21 @@ const KINDS: [(&str, &[&str]); 7] = [
             "n_unstable",
             "stable",
             "special",
+            "end",
+        ],
+    ),
+    (
+        "fold_curve",
+        &[
+            "curve",
+            "branch",
+            "start_param",
+            "leg",
+            "point",
+            "period",
+            "amplitude",
+            "stick",
+            "mu_abs",
             "end",
         ],
     ),

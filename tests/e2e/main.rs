@@ -4,6 +4,7 @@ mod bad_configs;
 mod criticality;
 mod datasets;
 mod digest;
+mod fold_curve;
 mod plots;
 mod runloop;
 mod util;

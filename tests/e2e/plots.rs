@@ -59,6 +59,7 @@ fn every_kind_renders_png_and_svg() {
         "eigen",
         "criticality",
         "periodic_orbit",
+        "fold_curve",
     ] {
         let data = match kind {
             "eigen" => eigen.clone(),

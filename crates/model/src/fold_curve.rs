@@ -139,6 +139,9 @@ pub struct FoldCurveOptions {
     pub numerics: periodic::Options,
     /// Options of the normal forms at generalized Hopf ends.
     pub normal_form: normal_form::Options,
+    /// Most threads for the legs (two per fold, independent of each other once the
+    /// branches are known); 1 computes them in turn. The curves do not depend on it.
+    pub threads: usize,
 }
 
 impl Default for FoldCurveOptions {
@@ -153,6 +156,7 @@ impl Default for FoldCurveOptions {
                 ..FoldOptions::default().numerics
             },
             normal_form: normal_form::Options::default(),
+            threads: 1,
         }
     }
 }
@@ -408,13 +412,10 @@ fn generalized_hopf(
 }
 
 /// Continue one leg; a failure becomes the leg's end.
-fn leg(
-    problem: &LuGreFold,
-    fold: &Orbit,
-    p2: f64,
-    dir: Leg,
-    fo: &FoldOptions,
-) -> (Option<periodic::FoldCurve>, CurveEnd) {
+/// A leg of a curve (none when it failed at its first point) and how it ended.
+type LegResult = (Option<periodic::FoldCurve>, CurveEnd);
+
+fn leg(problem: &LuGreFold, fold: &Orbit, p2: f64, dir: Leg, fo: &FoldOptions) -> LegResult {
     let sign = if dir == Leg::Up { 1.0 } else { -1.0 };
     match periodic::continue_fold(problem, fold, p2, sign, fo) {
         Ok(c) => {
@@ -459,48 +460,94 @@ pub fn fold_curves(
         range2: opts.curve_range,
         end_amplitude: opts.end_amplitude,
     };
-    let mut out = Vec::new();
-    for (bi, b) in branches.iter().enumerate() {
-        for sp in &b.branch.special {
-            let (SpecialKind::Fold, Some(orbit)) = (sp.kind, &sp.orbit) else {
-                continue;
-            };
-            let (down, end_down) = leg(&problem, orbit, p2, Leg::Down, &fo);
-            let (up, end_up) = leg(&problem, orbit, p2, Leg::Up, &fo);
-            let mut points: Vec<FoldCurvePoint> = pts(&down)
+    let folds: Vec<(usize, f64, &Orbit)> = branches
+        .iter()
+        .enumerate()
+        .flat_map(|(bi, b)| {
+            b.branch
+                .special
                 .iter()
-                .skip(1)
-                .rev()
-                .map(|pt| summarise(&problem, pt, Leg::Down))
-                .collect();
-            points.extend(pts(&up).iter().map(|pt| summarise(&problem, pt, Leg::Up)));
-            let ends = [end_down, end_up];
-            let generalized_hopf = [Leg::Down, Leg::Up]
-                .iter()
-                .filter_map(|&l| match &ends[l as usize] {
-                    CurveEnd::Ended(FoldEnd::GeneralizedHopf {
-                        param,
-                        param2,
-                        period,
-                    }) => Some(generalized_hopf(
-                        &problem,
-                        opts,
-                        l,
-                        (*param, *param2, 2.0 * std::f64::consts::PI / period),
-                    )),
+                .filter_map(move |sp| match (sp.kind, &sp.orbit) {
+                    (SpecialKind::Fold, Some(orbit)) => Some((bi, sp.param, orbit)),
                     _ => None,
                 })
+        })
+        .collect();
+    let tasks: Vec<(&Orbit, Leg)> = folds
+        .iter()
+        .flat_map(|&(_, _, o)| [(o, Leg::Down), (o, Leg::Up)])
+        .collect();
+    let run = |&(o, l): &(&Orbit, Leg)| leg(&problem, o, p2, l, &fo);
+    let mut legs: Vec<LegResult> = Vec::with_capacity(tasks.len());
+    if opts.threads <= 1 || tasks.len() <= 1 {
+        legs.extend(tasks.iter().map(run));
+    } else {
+        // tasks taken in order by `threads` scoped workers; results put back by index
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let mut slots: Vec<Option<LegResult>> = (0..tasks.len()).map(|_| None).collect();
+        let done: Vec<Vec<(usize, LegResult)>> = std::thread::scope(|s| {
+            let workers: Vec<_> = (0..opts.threads.min(tasks.len()))
+                .map(|_| {
+                    s.spawn(|| {
+                        let mut mine = Vec::new();
+                        loop {
+                            let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                            let Some(t) = tasks.get(i) else { break };
+                            mine.push((i, run(t)));
+                        }
+                        mine
+                    })
+                })
                 .collect();
-            out.push(LuGreFoldCurve {
-                id: out.len(),
-                branch: bi,
-                start_p1: sp.param,
-                points,
-                ends,
-                generalized_hopf,
-                legs: [down, up],
-            });
+            workers
+                .into_iter()
+                .map(|w| w.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                .collect()
+        });
+        for (i, r) in done.into_iter().flatten() {
+            slots[i] = Some(r);
         }
+        legs.extend(slots.into_iter().flatten());
+    }
+    let mut legs = legs.into_iter();
+    let mut out = Vec::new();
+    for &(bi, start_p1, _) in &folds {
+        let (Some((down, end_down)), Some((up, end_up))) = (legs.next(), legs.next()) else {
+            break;
+        };
+        let mut points: Vec<FoldCurvePoint> = pts(&down)
+            .iter()
+            .skip(1)
+            .rev()
+            .map(|pt| summarise(&problem, pt, Leg::Down))
+            .collect();
+        points.extend(pts(&up).iter().map(|pt| summarise(&problem, pt, Leg::Up)));
+        let ends = [end_down, end_up];
+        let generalized_hopf = [Leg::Down, Leg::Up]
+            .iter()
+            .filter_map(|&l| match &ends[l as usize] {
+                CurveEnd::Ended(FoldEnd::GeneralizedHopf {
+                    param,
+                    param2,
+                    period,
+                }) => Some(generalized_hopf(
+                    &problem,
+                    opts,
+                    l,
+                    (*param, *param2, 2.0 * std::f64::consts::PI / period),
+                )),
+                _ => None,
+            })
+            .collect();
+        out.push(LuGreFoldCurve {
+            id: out.len(),
+            branch: bi,
+            start_p1,
+            points,
+            ends,
+            generalized_hopf,
+            legs: [down, up],
+        });
     }
     Ok(out)
 }

@@ -80,36 +80,40 @@ fn one_parameter_fold(kc1: f64) -> f64 {
     f.param
 }
 
-/// The fold curve from the kc1 = 5 fold, corrected at kc1 = 4 (the curve point nearest to it,
-/// corrected with kc1 fixed), against the fold of the one-parameter branch at kc1 = 4.
+/// The fold curve from the kc1 = 5 fold, corrected at kc1 = 4, 4.4 (down leg), 6 and 7 (up
+/// leg) from the curve point nearest to each (kc1 fixed), against the refined fold of the
+/// one-parameter branch there (an independent route: a branch in vb from the Hopf point);
+/// they agree to rounding (≤ 1e-15 in vb).
 #[test]
-fn curve_point_at_kc1_4_matches_the_one_parameter_fold() {
+fn curve_points_match_the_one_parameter_folds() {
     let c = &curves()[0];
     assert!(
         matches!(c.ends[0], CurveEnd::Ended(FoldEnd::LeftBox { param2, .. }) if param2 < 3.9),
         "{:?}",
         c.ends[0]
     );
-    let down = c.legs[0].as_ref().unwrap();
-    let near = down
-        .points
-        .iter()
-        .min_by(|a, b| (a.param2 - 4.0).abs().total_cmp(&(b.param2 - 4.0).abs()))
-        .unwrap();
     let prob = LuGreFold::new(paper(5.0), "vb", "kc1", EPS).unwrap();
     let fo = FoldOptions {
         numerics: numerics(),
         ..FoldOptions::default()
     };
-    let at4 = periodic::correct_fold(&prob, &near.orbit, 4.0, &fo).unwrap();
-    let want = one_parameter_fold(4.0);
-    eprintln!(
-        "kc1 = 4: curve vb {:.12} (from kc1 = {:.6}), one-parameter fold {want:.12}, diff {:e}",
-        at4.orbit.param,
-        near.param2,
-        at4.orbit.param - want
-    );
-    assert!((at4.orbit.param - want).abs() < 1e-8);
+    // at gains on both legs: the curve corrected from its nearest point to that gain
+    for (leg, kc1) in [(0, 4.0), (0, 4.4), (1, 6.0), (1, 7.0)] {
+        let pts = &c.legs[leg].as_ref().unwrap().points;
+        let near = pts
+            .iter()
+            .min_by(|a, b| (a.param2 - kc1).abs().total_cmp(&(b.param2 - kc1).abs()))
+            .unwrap();
+        let at = periodic::correct_fold(&prob, &near.orbit, kc1, &fo).unwrap();
+        let want = one_parameter_fold(kc1);
+        eprintln!(
+            "kc1 = {kc1}: curve vb {:.12} (from kc1 = {:.6}), one-parameter fold {want:.12}, diff {:e}",
+            at.orbit.param,
+            near.param2,
+            at.orbit.param - want
+        );
+        assert!((at.orbit.param - want).abs() < 1e-8, "kc1 = {kc1}");
+    }
     // and the start of the curve is the one-parameter fold at kc1 = 5
     let start = c
         .points
@@ -129,6 +133,26 @@ fn curve_point_at_kc1_4_matches_the_one_parameter_fold() {
             .windows(2)
             .all(|w| w[1].p2 > w[0].p2 && w[1].p1 < w[0].p1)
     );
+}
+
+/// The legs computed on several threads are the same curves, bit for bit.
+#[test]
+fn threads_do_not_change_the_curves() {
+    let serial = curves();
+    let parallel = fold_curves(
+        &paper(5.0),
+        &FoldCurveOptions {
+            threads: 3,
+            ..options()
+        },
+    )
+    .unwrap();
+    assert_eq!(serial.len(), parallel.len());
+    for (a, b) in serial.iter().zip(&parallel) {
+        // Debug text: the multipliers not computed are NaN, which PartialEq never equals
+        assert_eq!(format!("{:?}", a.points), format!("{:?}", b.points));
+        assert_eq!(format!("{:?}", a.ends), format!("{:?}", b.ends));
+    }
 }
 
 /// Towards larger kc1 the curve ends at the generalized Hopf point of `bautin_point`: the
@@ -291,7 +315,7 @@ fn bad_fold_curve_options_are_errors() {
     for (o, want) in cases {
         let e = fold_curves(&p, &o).expect_err(want);
         assert!(e.to_string().contains(want), "{want}: {e}");
-        assert_eq!(e.class(), "invalid_input");
+        assert_eq!(e.class(), "invalid_option");
     }
     assert!(LuGreFold::new(p, "vb", "vb", 0.0).is_err());
     assert!(LuGreFold::new(p, "vb", "kc1", -1.0).is_err());

@@ -389,7 +389,9 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary, RunError> {
         std::thread::spawn(move || report(&c, &s, to_run, resumed))
     });
 
-    let job_plan = Arc::new((plan.task.clone(), plan.grid.clone()));
+    let mut task = plan.task.clone();
+    task.set_job_threads((workers / to_run.clamp(1, workers.max(1) as u64) as usize).max(1));
+    let job_plan = Arc::new((task, plan.grid.clone()));
     let compute: Arc<dyn Fn(u64) -> JobOutput + Send + Sync> =
         Arc::new(move |id| job_plan.0.run(id, &job_plan.1.point(id)));
     let mut sink = |_id: u64, o: &JobOutput| -> Result<(), DatasetError> {

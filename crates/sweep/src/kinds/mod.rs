@@ -74,6 +74,11 @@ pub trait Kind: Clone + std::fmt::Debug + PartialEq + Send + Sync + Sized + 'sta
         false
     }
 
+    /// The threads one job may use for work it can split (the run loop passes the workers
+    /// left idle when there are fewer jobs than workers: `workers / jobs`, at least 1). Kinds
+    /// whose jobs are sequential ignore it; results must not depend on it.
+    fn set_job_threads(&mut self, _threads: usize) {}
+
     /// Extra lines of `stickslip plan` (e.g. the continued parameter, side-table sizes).
     fn plan_notes(&self, _jobs: u64) -> Vec<String> {
         Vec::new()
@@ -232,6 +237,11 @@ macro_rules! kinds {
                 match self { $($(#[$cfg])* Task::$variant(s) => s.heavy(),)* }
             }
 
+            /// See [`Kind::set_job_threads`].
+            pub fn set_job_threads(&mut self, threads: usize) {
+                match self { $($(#[$cfg])* Task::$variant(s) => s.set_job_threads(threads),)* }
+            }
+
             /// Extra lines of `stickslip plan`.
             pub fn plan_notes(&self, jobs: u64) -> Vec<String> {
                 match self { $($(#[$cfg])* Task::$variant(s) => s.plan_notes(jobs),)* }
@@ -285,6 +295,7 @@ kinds! {
     Simulate(simulate),
     Continuation(continuation),
     PeriodicOrbit(periodic_orbit),
+    FoldCurve(fold_curve),
     #[cfg(test)]
     Toy(toy),
 }
@@ -352,7 +363,8 @@ mod tests {
             hopf_curve,
             simulate,
             continuation,
-            periodic_orbit
+            periodic_orbit,
+            fold_curve
         );
     }
 

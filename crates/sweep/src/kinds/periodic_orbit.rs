@@ -34,24 +34,24 @@ pub struct Settings {
 #[derive(Deserialize, Default, Debug)]
 #[serde(deny_unknown_fields, default)]
 pub struct RawPeriodicOrbit {
-    param: Option<Spanned<String>>,
-    range: Option<Spanned<Vec<f64>>>,
-    start: Option<Spanned<String>>,
-    smoothing: Option<Spanned<f64>>,
-    intervals: Option<Spanned<i64>>,
-    degree: Option<Spanned<i64>>,
-    max_points: Option<Spanned<i64>>,
-    tol: Option<Spanned<f64>>,
-    max_newton: Option<Spanned<i64>>,
-    step: Option<Spanned<f64>>,
-    step_min: Option<Spanned<f64>>,
-    step_max: Option<Spanned<f64>>,
-    max_angle: Option<Spanned<f64>>,
-    adapt: Option<Spanned<bool>>,
-    max_interval_ratio: Option<Spanned<f64>>,
-    start_amplitude: Option<Spanned<f64>>,
-    search_points: Option<Spanned<i64>>,
-    profile_samples: Option<Spanned<i64>>,
+    pub(crate) param: Option<Spanned<String>>,
+    pub(crate) range: Option<Spanned<Vec<f64>>>,
+    pub(crate) start: Option<Spanned<String>>,
+    pub(crate) smoothing: Option<Spanned<f64>>,
+    pub(crate) intervals: Option<Spanned<i64>>,
+    pub(crate) degree: Option<Spanned<i64>>,
+    pub(crate) max_points: Option<Spanned<i64>>,
+    pub(crate) tol: Option<Spanned<f64>>,
+    pub(crate) max_newton: Option<Spanned<i64>>,
+    pub(crate) step: Option<Spanned<f64>>,
+    pub(crate) step_min: Option<Spanned<f64>>,
+    pub(crate) step_max: Option<Spanned<f64>>,
+    pub(crate) max_angle: Option<Spanned<f64>>,
+    pub(crate) adapt: Option<Spanned<bool>>,
+    pub(crate) max_interval_ratio: Option<Spanned<f64>>,
+    pub(crate) start_amplitude: Option<Spanned<f64>>,
+    pub(crate) search_points: Option<Spanned<i64>>,
+    pub(crate) profile_samples: Option<Spanned<i64>>,
 }
 
 impl Default for Settings {
@@ -180,7 +180,7 @@ impl Kind for Settings {
             Some(s) => (s.get_ref(), s.span()),
             None => (&empty, cx.kind_span()),
         };
-        from_raw(cx, r, span)
+        from_raw(cx, r, span, "periodic_orbit", "max_points")
     }
 
     /// One row per branch point of every branch, branches in increasing Hopf-point parameter.
@@ -246,33 +246,42 @@ impl Kind for Settings {
     const FIGURE: Option<FigureFn> = Some(crate::plot::periodic_orbit::figure);
 
     fn describe(&self) -> Vec<(String, String)> {
-        let o = &self.options;
-        let n = &o.numerics;
-        vec![
-            kv("param", self.param),
-            kv("range", format!("[{}, {}]", o.range.0, o.range.1)),
-            kv("start", start_name(o.start)),
-            kv("smoothing", o.smoothing),
-            kv("intervals", n.intervals),
-            kv("degree", n.degree),
-            kv("max_points", n.max_points),
-            kv("tol", n.tol),
-            kv("max_newton", n.max_newton),
-            kv("step", n.step),
-            kv("step_min", n.step_min),
-            kv("step_max", n.step_max),
-            kv("max_angle", n.max_angle),
-            kv("adapt", n.adapt),
-            kv("max_interval_ratio", n.max_interval_ratio),
-            kv("start_amplitude", o.start_amplitude),
-            kv("search_points", o.search_points),
-            kv(
-                "profile_samples",
-                self.profile_samples
-                    .map_or_else(|| "none".to_string(), |n| n.to_string()),
-            ),
-        ]
+        let mut v = describe_options(&self.options, self.param, "max_points");
+        v.push(kv(
+            "profile_samples",
+            self.profile_samples
+                .map_or_else(|| "none".to_string(), |n| n.to_string()),
+        ));
+        v
     }
+}
+
+/// The validated branch options as (key, value) text (`max_points` under `max_points_key`).
+pub(crate) fn describe_options(
+    o: &PeriodicOrbitOptions,
+    param: Param,
+    max_points_key: &str,
+) -> Vec<(String, String)> {
+    let n = &o.numerics;
+    vec![
+        kv("param", param),
+        kv("range", format!("[{}, {}]", o.range.0, o.range.1)),
+        kv("start", start_name(o.start)),
+        kv("smoothing", o.smoothing),
+        kv("intervals", n.intervals),
+        kv("degree", n.degree),
+        kv(max_points_key, n.max_points),
+        kv("tol", n.tol),
+        kv("max_newton", n.max_newton),
+        kv("step", n.step),
+        kv("step_min", n.step_min),
+        kv("step_max", n.step_max),
+        kv("max_angle", n.max_angle),
+        kv("adapt", n.adapt),
+        kv("max_interval_ratio", n.max_interval_ratio),
+        kv("start_amplitude", o.start_amplitude),
+        kv("search_points", o.search_points),
+    ]
 }
 
 fn start_name(s: Start) -> &'static str {
@@ -416,12 +425,16 @@ fn end_message(end: &periodic::EndReason, param: Param) -> String {
     }
 }
 
-fn from_raw(
+/// Validate the keys of `r` (in section `section`, whose key for `max_points` is
+/// `max_points_key`): also the branch keys of `[fold_curve]`.
+pub(crate) fn from_raw(
     cx: &KindCx<'_>,
     r: &RawPeriodicOrbit,
     span: Range<usize>,
+    section: &str,
+    max_points_key: &str,
 ) -> Result<Settings, ConfigError> {
-    let key = |k: &str| format!("periodic_orbit.{k}");
+    let key = |k: &str| format!("{section}.{k}");
     let d = PeriodicOrbitOptions::default();
     let dn = &d.numerics;
     let param: Param = match &r.param {
@@ -433,7 +446,7 @@ fn from_raw(
     };
     cx.forbid_axis(
         param,
-        "it is the continued parameter ([periodic_orbit] param)",
+        &format!("it is the continued parameter ([{section}] param)"),
     )?;
     let range = match &r.range {
         Some(s) => match s.get_ref().as_slice() {
@@ -482,7 +495,7 @@ fn from_raw(
         degree: cx.int(&r.degree, &key("degree"), dn.degree as u64, 1, 12)? as usize,
         max_points: cx.int(
             &r.max_points,
-            &key("max_points"),
+            &key(max_points_key),
             dn.max_points as u64,
             1,
             1_000_000,

@@ -14,6 +14,7 @@ pub(crate) mod continuation;
 pub(crate) mod critical_velocity;
 pub(crate) mod criticality;
 pub(crate) mod eigen;
+pub(crate) mod fold_curve;
 pub(crate) mod hopf_curve;
 pub(crate) mod periodic_orbit;
 pub(crate) mod simulate;
