@@ -2,7 +2,7 @@
 # Regenerate the committed figures docs/figures/*.png from the configs (docs/reproduction.md).
 #
 #   scripts/figures.sh [NAME ...]     NAME in: fig2 fig3 fig5 fig6 criticality fig4-orbits
-#                                     fig5-orbits (default: all)
+#                                     fig5-orbits safe-operation (default: all)
 #
 # Builds the release binary, runs each config into target/figures/<name>/ (with --resume, so
 # an interrupted call continues and a complete dataset is reused; delete target/figures/ after
@@ -16,13 +16,14 @@
 # fig6 (one 750-unit simulation) are smaller; fig5 (11 gains x 118 runs) took 7.7 s even with
 # the debug build on one thread (fig5-hopf 0.07 s in release); criticality (18 150 jobs)
 # 17.1 s in release on 2 shared cores (47.7 s under a heavier load); fig4-orbits (2 branches)
-# about 25 s and fig5-orbits (11 branches) about 70 s of CPU in release.
+# about 25 s and fig5-orbits (11 branches) about 70 s of CPU in release; safe-operation (one
+# fold_curve job) about 13 s.
 # This script and `stickslip plot ... --out docs/figures/...` are the only documented
 # commands that write into docs/figures/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-all=(fig2 fig3 fig5 fig6 criticality fig4-orbits fig5-orbits)
+all=(fig2 fig3 fig5 fig6 criticality fig4-orbits fig5-orbits safe-operation)
 names=("$@")
 [ ${#names[@]} -eq 0 ] && names=("${all[@]}")
 for n in "${names[@]}"; do
@@ -56,10 +57,11 @@ run() {   # run CONFIG NAME: exit code 1 (some failed rows) is data, 2 and above
     [ "$code" -eq 0 ] || echo "figures.sh: $2 has failed rows (see stickslip inspect $data/$2)" >&2
 }
 
-shrink() {   # the committed PNGs are quantised to 64 colours (the raw ones are 80-380 kB)
+shrink() {   # the committed PNGs are quantised to 64 colours by octree (median cut merges the small
+             # legend swatches of close colours; the raw PNGs are 80-380 kB)
     if [ -x "$py" ] && "$py" -c "import PIL" 2>/dev/null; then
         "$py" -c 'import sys; from PIL import Image
-p = sys.argv[1]; Image.open(p).convert("RGB").quantize(colors=64).save(p, optimize=True)' "$1"
+p = sys.argv[1]; Image.open(p).convert("RGB").quantize(colors=64, method=Image.Quantize.FASTOCTREE).save(p, optimize=True)' "$1"
     else
         echo "figures.sh: no Python with Pillow at $py: $1 left unquantised" >&2
     fi

@@ -1,7 +1,7 @@
 //! `fold_curve`: the safe-operation chart in (`curve_param`, `param`) — e.g. (K_c1, v_b) at a
 //! fixed T₁, one panel per job. Drawn: the Hopf curve of the sliding equilibrium from
 //! `hopf_points/` (solid where l1 < 0, supercritical; dashed where l1 > 0, subcritical), the
-//! fold-of-cycles curves of the main table (orange where the cycle at the fold is pure slip,
+//! fold-of-cycles curves of the main table (blue where the cycle at the fold is pure slip,
 //! pink where it sticks) and the generalized Hopf points of `generalized_hopf/` (squares).
 //! Shaded, column by column of the Hopf samples: **equilibrium unstable** (between a lower and
 //! the next upper Hopf point: the system always vibrates) and **bistable** (from a subcritical
@@ -14,11 +14,11 @@ use crate::kinds::Task;
 use figures::{Band, Figure, Panel, Series, SeriesStyle, XyChart};
 
 const HOPF: usize = 6;
-const FOLD_SLIP: usize = 1;
+const FOLD_SLIP: usize = 0;
 const FOLD_STICK: usize = 3;
 const GH: usize = 2;
-const UNSTABLE: usize = 4;
-const BISTABLE: usize = 1;
+const UNSTABLE: usize = 1;
+const BISTABLE: usize = 4;
 
 struct HopfRows {
     job: Vec<f64>,
