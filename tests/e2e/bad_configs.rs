@@ -252,6 +252,36 @@ fn bad_configs_exit_2_naming_the_line() {
             "simulate.schedule[0].vb",
             "continued parameter",
         ),
+        (
+            "kind = \"fold_curve\"\n[fold_curve]\nparam = \"vb\"\ncurve_param = \"vb\"\n",
+            4,
+            "fold_curve.curve_param",
+            "must differ",
+        ),
+        (
+            "kind = \"fold_curve\"\n[fold_curve]\ncurve_param = \"t1\"\n",
+            2,
+            "fold_curve.curve_range",
+            "missing",
+        ),
+        (
+            "kind = \"fold_curve\"\n[fold_curve]\ncurve_range = [4.0, inf]\n",
+            3,
+            "fold_curve.curve_range",
+            "finite",
+        ),
+        (
+            "kind = \"fold_curve\"\n[grid]\nkc1 = [1, 2]\n",
+            3,
+            "grid.kc1",
+            "continued",
+        ),
+        (
+            "kind = \"fold_curve\"\n[fold_curve]\nhopf_samples = 1\n",
+            3,
+            "fold_curve.hopf_samples",
+            "[2, 10000]",
+        ),
         ("kind = \"eigen\"\n[grid\nkc1 = 1\n", 2, "<toml>", ""),
     ];
     for (k, (text, line, path, words)) in cases.iter().enumerate() {
