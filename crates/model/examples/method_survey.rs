@@ -7,7 +7,8 @@
 //!
 //! Environment: `SURVEY_POINTS` (points per region, default 5), `SURVEY_RUNS` (timed runs per
 //! configuration, median reported, default 3), `SURVEY_MAX_STEPS` (step budget per run,
-//! default 2 000 000: a run that needs more is a failure).
+//! default 2 000 000: a run that needs more is a failure), `SURVEY_TOLS` (comma-separated
+//! rtol = atol values, default `1e-4,1e-5,1e-6,1e-7,1e-8,1e-9`).
 //!
 //! Parameter points are drawn deterministically (a Halton sequence in bases 2, 3, 5, 7, 11)
 //! from kc1 ∈ [−2, 15], t1 ∈ [0, 10], vb ∈ [0.005, 1] (log-uniform), n0 ∈ [0.2, 3],
@@ -19,10 +20,12 @@
 //! * `stiff`: sigma0 ≥ 1e3, t1 > 0 (t_end 300);
 //! * `short`: t_end 20 over the whole box;
 //! * `schedule`: kc1 switches at t = 100 and vb at t = 200 (each switch restarts the stepper),
-//!   t_end 300, over the whole box.
+//!   t_end 300, over the whole box;
+//! * `chain`: a continuation chain, three runs of t_end 100 at vb, 1.5 vb, 2.25 vb (capped at
+//!   1), each from the final history of the previous one (the error is over all three).
 //!
 //! History: the sliding equilibrium + (0.01, 0, 0). Each method (auto, explicit, rosenbrock,
-//! explicit8, auto8, radau) runs at rtol = atol ∈ {1e-6, 1e-8}; reported per method, region
+//! explicit8, auto8, radau) runs at each tolerance; reported per method, region
 //! and tolerance, over the points where every method succeeded at that tolerance: the RHS
 //! evaluations (sum), the wall and thread CPU time (sums of the per-point medians and means;
 //! the CPU time is accounted in scheduler ticks, robust when the machine is shared), the error
@@ -31,6 +34,9 @@
 //! ok, over all points). The reference is Radau at
 //! rtol = atol = 1e-12 (Auto8 at 1e-12 where Radau fails); its own error is estimated by the
 //! distance to Radau at 1e-11 and printed per region.
+//!
+//! Last, the comparison at equal error: per region, method and error target, the CPU time of
+//! the loosest tolerance whose median error (over the region's points) meets the target.
 
 use model::Params;
 use model::simulation::{InitialHistory, Method, ScheduleChange, SimulationOptions, simulate};
@@ -44,7 +50,6 @@ const METHODS: [(Method, &str); 6] = [
     (Method::Auto8, "auto8"),
     (Method::Radau, "radau"),
 ];
-const TOLS: [f64; 2] = [1e-6, 1e-8];
 const SAMPLE: f64 = 0.1;
 
 /// The `k`-th element (k ≥ 1) of the van der Corput sequence in base `b`.
@@ -65,6 +70,7 @@ enum Region {
     Stiff,
     Short,
     Schedule,
+    Chain,
 }
 
 impl Region {
@@ -75,6 +81,7 @@ impl Region {
             Region::Stiff => "stiff",
             Region::Short => "short",
             Region::Schedule => "schedule",
+            Region::Chain => "chain",
         }
     }
 }
@@ -84,6 +91,8 @@ struct Case {
     p: Params,
     schedule: Vec<ScheduleChange>,
     t_end: f64,
+    /// Continuation: vb of the runs after the first (each from the previous final history).
+    chain: Vec<f64>,
 }
 
 fn lerp(a: f64, b: f64, u: f64) -> f64 {
@@ -107,6 +116,7 @@ fn case(region: Region, k: u64) -> Case {
     };
     let mut schedule = Vec::new();
     let mut t_end = 300.0;
+    let mut chain = Vec::new();
     match region {
         Region::NoDelay => p.t1 = 0.0,
         Region::Soft => {
@@ -130,8 +140,17 @@ fn case(region: Region, k: u64) -> Case {
                 value: log_lerp(0.005, 1.0, halton(k, 17)),
             });
         }
+        Region::Chain => {
+            t_end = 100.0;
+            chain = vec![(1.5 * p.vb).min(1.0), (2.25 * p.vb).min(1.0)];
+        }
     }
-    Case { p, schedule, t_end }
+    Case {
+        p,
+        schedule,
+        t_end,
+        chain,
+    }
 }
 
 /// A run's outcome.
@@ -172,24 +191,38 @@ fn run(c: &Case, method: Method, tol: f64, max_steps: u64, timed: usize) -> Run 
     let mut last = None;
     for _ in 0..timed.max(1) {
         let (t0, c0) = (Instant::now(), cpu_seconds());
-        let s = simulate(&c.p, &c.schedule, &o);
+        let mut s = simulate(&c.p, &c.schedule, &o);
+        let (mut rhs, mut xs) = (s.rhs_evals, std::mem::take(&mut s.timeseries));
+        for &vb in &c.chain {
+            if !s.status.is_ok() {
+                break;
+            }
+            let p = Params { vb, ..c.p };
+            let o = SimulationOptions {
+                initial: InitialHistory::Previous(s.final_history.clone()),
+                ..o.clone()
+            };
+            s = simulate(&p, &c.schedule, &o);
+            rhs += s.rhs_evals;
+            xs.append(&mut s.timeseries);
+        }
         times.push(t0.elapsed().as_secs_f64());
         cpu.push(cpu_seconds() - c0);
         let failed = !s.status.is_ok();
-        last = Some(s);
+        last = Some((s.status.is_ok(), rhs, xs));
         if failed {
             // a failure is not timed again (it may have used the whole step budget)
             break;
         }
     }
     times.sort_by(f64::total_cmp);
-    let s = last.expect("at least one run");
+    let (ok, rhs, xs) = last.expect("at least one run");
     Run {
-        ok: s.status.is_ok(),
-        rhs: s.rhs_evals,
+        ok,
+        rhs,
         seconds: times[times.len() / 2],
         cpu: cpu.iter().sum::<f64>() / cpu.len() as f64,
-        xs: s.timeseries,
+        xs,
     }
 }
 
@@ -259,16 +292,22 @@ fn main() {
     let points: u64 = env_or("SURVEY_POINTS", 5);
     let timed: usize = env_or("SURVEY_RUNS", 3);
     let max_steps: u64 = env_or("SURVEY_MAX_STEPS", 2_000_000);
+    let tols: Vec<f64> = std::env::var("SURVEY_TOLS")
+        .unwrap_or_else(|_| "1e-4,1e-5,1e-6,1e-7,1e-8,1e-9".into())
+        .split(',')
+        .filter_map(|v| v.trim().parse().ok())
+        .collect();
     let regions = [
         Region::NoDelay,
         Region::Soft,
         Region::Stiff,
         Region::Short,
         Region::Schedule,
+        Region::Chain,
     ];
     let started = Instant::now();
     // per region: per point, per method, per tolerance
-    let mut results: Vec<Vec<Vec<[Option<Outcome>; 2]>>> = Vec::new();
+    let mut results: Vec<Vec<Vec<Vec<Option<Outcome>>>>> = Vec::new();
     let mut ref_notes = Vec::new();
     let mut k = 0u64;
     for &region in &regions {
@@ -289,26 +328,28 @@ fn main() {
             } else {
                 no_ref += 1;
             }
-            let per_method: Vec<[Option<Outcome>; 2]> = METHODS
+            let per_method: Vec<Vec<Option<Outcome>>> = METHODS
                 .iter()
                 .map(|&(method, _)| {
-                    TOLS.map(|tol| {
-                        let r = run(&c, method, tol, max_steps, timed);
-                        let err = |t_max| {
-                            if reference.ok {
-                                max_err(&r.xs, &reference.xs, t_max)
-                            } else {
-                                f64::NAN
-                            }
-                        };
-                        r.ok.then(|| Outcome {
-                            rhs: r.rhs,
-                            wall: r.seconds,
-                            cpu: r.cpu,
-                            err: err(f64::INFINITY),
-                            err_early: err(EARLY),
+                    tols.iter()
+                        .map(|&tol| {
+                            let r = run(&c, method, tol, max_steps, timed);
+                            let err = |t_max| {
+                                if reference.ok {
+                                    max_err(&r.xs, &reference.xs, t_max)
+                                } else {
+                                    f64::NAN
+                                }
+                            };
+                            r.ok.then(|| Outcome {
+                                rhs: r.rhs,
+                                wall: r.seconds,
+                                cpu: r.cpu,
+                                err: err(f64::INFINITY),
+                                err_early: err(EARLY),
+                            })
                         })
-                    })
+                        .collect()
                 })
                 .collect();
             pts.push(per_method);
@@ -333,7 +374,7 @@ fn main() {
          points."
     );
     println!();
-    for (ti, tol) in TOLS.iter().enumerate() {
+    for (ti, tol) in tols.iter().enumerate() {
         println!("### rtol = atol = {tol:e}");
         println!();
         println!(
@@ -378,5 +419,47 @@ fn main() {
     println!("|---|---:|---:|");
     for (name, e, n) in ref_notes {
         println!("| {name} | {} | {n} |", fmt_err(e));
+    }
+    println!();
+    println!(
+        "### At equal error: CPU ms (summed over the region's common points) of the loosest \
+         tolerance whose median error meets the target, and that tolerance"
+    );
+    println!();
+    let targets = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7];
+    let head: Vec<String> = targets.iter().map(|t| format!("err ≤ {t:e}")).collect();
+    println!("| region | method | {} |", head.join(" | "));
+    println!("|---|---|{}", "---:|".repeat(targets.len()));
+    for (ri, &region) in regions.iter().enumerate() {
+        let pts = &results[ri];
+        for (mi, &(_, name)) in METHODS.iter().enumerate() {
+            let cells: Vec<String> = targets
+                .iter()
+                .map(|&target| {
+                    // tolerances from loose to tight: the first that meets the target
+                    let mut order: Vec<usize> = (0..tols.len()).collect();
+                    order.sort_by(|&a, &b| tols[b].total_cmp(&tols[a]));
+                    for ti in order {
+                        let common: Vec<usize> = (0..pts.len())
+                            .filter(|&i| pts[i].iter().all(|m| m[ti].is_some()))
+                            .collect();
+                        if common.is_empty() {
+                            continue;
+                        }
+                        let errs = common.iter().map(|&i| pts[i][mi][ti].expect("common").err);
+                        let (_, median) = max_and_median(errs.collect());
+                        if median <= target {
+                            let cpu: f64 = common
+                                .iter()
+                                .map(|&i| pts[i][mi][ti].expect("common").cpu)
+                                .sum();
+                            return format!("{:.1} ({:.0e})", 1e3 * cpu, tols[ti]);
+                        }
+                    }
+                    "–".into()
+                })
+                .collect();
+            println!("| {} | {name} | {} |", region.name(), cells.join(" | "));
+        }
     }
 }
