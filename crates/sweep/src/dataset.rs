@@ -15,7 +15,7 @@
 
 use crate::table::{Column, JobOutput, RowBatcher, TableSpec, schema};
 use arrow::array::{Array, RecordBatch, StringArray};
-use arrow::datatypes::SchemaRef;
+use arrow::datatypes::{DataType, SchemaRef};
 use parquet::arrow::ArrowWriter;
 use parquet::arrow::ProjectionMask;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
@@ -23,6 +23,7 @@ use parquet::basic::{Compression, ZstdLevel};
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 use parquet::file::reader::{FileReader, SerializedFileReader};
+use parquet::schema::types::ColumnPath;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -313,10 +314,18 @@ fn open_writer(
 ) -> Result<OpenFile, DatasetError> {
     let tmp = dir.join(tmp_name(start));
     let file = File::create(&tmp).map_err(io("cannot create", &tmp))?;
-    let props = WriterProperties::builder()
+    let mut props = WriterProperties::builder()
         .set_compression(Compression::ZSTD(ZstdLevel::default()))
-        .set_max_row_group_row_count(Some(meta.row_group_rows.max(1)))
-        .build();
+        .set_max_row_group_row_count(Some(meta.row_group_rows.max(1)));
+    // float columns plain, without a dictionary: computed values rarely repeat, so the
+    // dictionary only costs hashing before it is abandoned (15 % of the CPU time of a
+    // 20 000-sample simulate job, and 24 % larger files; docs/perf/integrator.md)
+    for f in schema.fields() {
+        if f.data_type() == &DataType::Float64 {
+            props = props.set_column_dictionary_enabled(ColumnPath::from(f.name().as_str()), false);
+        }
+    }
+    let props = props.build();
     let writer = ArrowWriter::try_new(file, schema, Some(props)).map_err(fmt_err(&tmp))?;
     Ok(OpenFile { tmp, writer })
 }
