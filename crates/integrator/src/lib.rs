@@ -39,7 +39,7 @@
 //! let sol = solve(&problem, &Options::default());
 //! assert!(sol.status.is_ok());
 //! assert!((sol.y[0] - (-0.5)).abs() < 1e-6);
-//! assert_eq!(sol.method_used, "explicit");
+//! assert_eq!(sol.method_used, "radau");
 //! ```
 #![warn(missing_docs)]
 

@@ -35,7 +35,6 @@ use radau_step::RadauState;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Method {
     /// Dormand–Prince while it is not stiffness-limited, Rodas4 while it is.
-    #[default]
     Auto,
     /// Dormand–Prince 5(4) only.
     Explicit,
@@ -49,7 +48,11 @@ pub enum Method {
     /// Radau IIA with 5 stages: implicit collocation of order 9 (stage order 5), L-stable
     /// and stiffly accurate, simplified Newton on the analytic Jacobian; the collocation
     /// polynomial (degree 5) is the history. Large steps at tight tolerances on stiff and
-    /// non-stiff runs alike (Hairer's `radau`, Hairer & Wanner §IV.8).
+    /// non-stiff runs alike (Hairer's `radau`, Hairer & Wanner §IV.8). The default: the
+    /// fastest method at equal error over the parameter ranges of the LuGre sweeps at errors
+    /// of 1e-6 and below, and within 1.5× of the fastest at 1e-5
+    /// (docs/perf/integrator.md).
+    #[default]
     Radau,
 }
 
@@ -129,7 +132,7 @@ pub struct Options {
     pub rtol: f64,
     /// Absolute tolerance (default 1e-9).
     pub atol: f64,
-    /// Stepper (default [`Method::Auto`]).
+    /// Stepper (default [`Method::Radau`]).
     pub method: Method,
     /// Budget of accepted plus rejected steps (default 10 000 000).
     pub max_steps: u64,
@@ -150,7 +153,7 @@ impl Default for Options {
         Self {
             rtol: 1e-6,
             atol: 1e-9,
-            method: Method::Auto,
+            method: Method::default(),
             max_steps: 10_000_000,
             h_init: None,
             h_max: f64::INFINITY,

@@ -275,7 +275,13 @@ fn work_statistics() {
         20.0,
         InitialFunction::Constant(vec![0.0, 1.0]),
     );
-    let s = solve(&p, &Options::default());
+    let s = solve(
+        &p,
+        &Options {
+            method: Method::Auto,
+            ..Options::default()
+        },
+    );
     snap += &format!("stiff k = 1e4, Auto ({}): {:?}\n", s.method_used, s.stats);
     let s = solve(
         &p,

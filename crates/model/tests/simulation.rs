@@ -353,11 +353,13 @@ fn timeseries_rows_are_on_the_output_grid() {
     assert!((sim.timeseries[0][1] - (xs + 0.01)).abs() < 1e-15);
 }
 
-/// Work of the Fig. 6 run at the default tolerances and of a stiff run (a change shows).
+/// Work of the Fig. 6 run at the default tolerances (Auto, Auto8 and the default method) and
+/// of a stiff run with the default method (a change shows).
 #[test]
 fn work_statistics() {
     let sim = run_fig6(1e-6, 1e-9, Method::Auto);
     let sim8 = run_fig6(1e-6, 1e-9, Method::Auto8);
+    let sim_default = run_fig6(1e-6, 1e-9, Method::default());
     let p = Params {
         sigma0: 1e5,
         kc1: 2.0,
@@ -379,7 +381,10 @@ fn work_statistics() {
         )
     };
     insta::assert_snapshot!(
-        line("fig6", &sim) + &line("fig6 Auto8", &sim8) + &line("sigma0=1e5 kc1=2", &stiff)
+        line("fig6", &sim)
+            + &line("fig6 Auto8", &sim8)
+            + &line("fig6 default", &sim_default)
+            + &line("sigma0=1e5 kc1=2, default", &stiff)
     );
 }
 

@@ -51,7 +51,7 @@ pub struct SimulationOptions {
     pub rtol: f64,
     /// Absolute tolerance.
     pub atol: f64,
-    /// Stepper.
+    /// Stepper (default [`Method::Radau`]).
     pub method: Method,
     /// Step budget.
     pub max_steps: u64,
@@ -78,7 +78,7 @@ impl Default for SimulationOptions {
             settle: 400.0,
             rtol: 1e-6,
             atol: 1e-9,
-            method: Method::Auto,
+            method: Method::default(),
             max_steps: 10_000_000,
             stick_tol: 1e-4,
             output_interval: None,
