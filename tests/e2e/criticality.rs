@@ -270,21 +270,20 @@ fn narrow_hysteresis_window_at_kc1_5() {
     );
 }
 
-/// `method = "radau"` through the CLI: the same four simulations as with the default method
-/// (stick-slip at kc1 = 0, 2; pure slip at 4.2; decay at 9, t1 = 0.75, vb = 0.18) give the
-/// same classification and amplitudes and periods within 1e-4, with `method` = "radau" in
-/// every row.
+/// The default method through the CLI is Radau (no `method` key: "radau" in every row), and
+/// it agrees with `method = "auto"` on four simulations (stick-slip at kc1 = 0, 2; pure slip at
+/// 4.2; decay at 9, t1 = 0.75, vb = 0.18): the same classification and amplitudes and periods
+/// within 1e-4.
 #[test]
-fn radau_sweep_matches_the_default_method() {
+fn default_method_is_radau_and_matches_auto() {
     let config = |method: &str| {
         format!(
             "kind = \"simulate\"\n[params]\nt1 = 0.75\nvb = 0.18\n[grid]\nkc1 = [0, 2, 4.2, 9]\n\
-             [simulate]\nt_end = 300.0\nsettle = 200.0\nrtol = 1e-8\natol = 1e-10\n\
-             method = \"{method}\"\n"
+             [simulate]\nt_end = 300.0\nsettle = 200.0\nrtol = 1e-8\natol = 1e-10\n{method}"
         )
     };
-    let radau = run("simulate-radau", &config("radau"));
-    let auto = run("simulate-auto", &config("auto"));
+    let radau = run("simulate-default", &config(""));
+    let auto = run("simulate-auto", &config("method = \"auto\"\n"));
     let cols = [
         "status",
         "stick",
