@@ -326,15 +326,20 @@ impl<S: DelaySystem> Integrator<S> {
         ra.newton_rate = fc * fc.sqrt();
         // the trial's collocation polynomial in the nested basis (the history if accepted)
         {
+            // (exact-length slices and a half-open range: with `s`, `d` known at compile time
+            // the loops unroll without bounds checks; `1..=s` and the unsliced vectors made
+            // this 17 % of the trial's time on the pure-slip run)
+            let tdense = &ra.tab.dense[..s * s];
+            let zs = &ra.z[..n];
             let dense = &mut ra.dense[..self.dense.len()];
             for q in 0..d {
                 dense[q] = self.y[q];
-                for k in 1..=s {
+                for k in 0..s {
                     let mut acc = 0.0;
                     for j in 0..s {
-                        acc += ra.tab.dense[(k - 1) * s + j] * ra.z[j * d + q];
+                        acc += tdense[k * s + j] * zs[j * d + q];
                     }
-                    dense[k * d + q] = acc;
+                    dense[(k + 1) * d + q] = acc;
                 }
             }
             dense[(s + 1) * d..].fill(0.0);
