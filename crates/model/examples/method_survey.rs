@@ -8,7 +8,9 @@
 //! Environment: `SURVEY_POINTS` (points per region, default 5), `SURVEY_RUNS` (timed runs per
 //! configuration, median reported, default 3), `SURVEY_MAX_STEPS` (step budget per run,
 //! default 2 000 000: a run that needs more is a failure), `SURVEY_TOLS` (comma-separated
-//! rtol = atol values, default `1e-4,1e-5,1e-6,1e-7,1e-8,1e-9`).
+//! rtol = atol values, default `1e-4,1e-5,1e-6,1e-7,1e-8,1e-9`), `SURVEY_ATOL` (a fixed atol
+//! instead, e.g. the default 1e-9: then the values are rtol only), `SURVEY_METHODS`
+//! (comma-separated config names, default all).
 //!
 //! Parameter points are drawn deterministically (a Halton sequence in bases 2, 3, 5, 7, 11)
 //! from kc1 ∈ [−2, 15], t1 ∈ [0, 10], vb ∈ [0.005, 1] (log-uniform), n0 ∈ [0.2, 3],
@@ -174,11 +176,17 @@ fn cpu_seconds() -> f64 {
 }
 
 fn run(c: &Case, method: Method, tol: f64, max_steps: u64, timed: usize) -> Run {
+    let atol = if tol < 1e-10 {
+        // the references
+        tol
+    } else {
+        env_or("SURVEY_ATOL", tol)
+    };
     let o = SimulationOptions {
         t_end: c.t_end,
         settle: 0.5 * c.t_end,
         rtol: tol,
-        atol: tol,
+        atol,
         method,
         max_steps,
         output_interval: Some(SAMPLE),
@@ -297,6 +305,13 @@ fn main() {
         .split(',')
         .filter_map(|v| v.trim().parse().ok())
         .collect();
+    let only: Option<Vec<String>> = std::env::var("SURVEY_METHODS")
+        .ok()
+        .map(|v| v.split(',').map(|m| m.trim().to_string()).collect());
+    let methods: Vec<(Method, &str)> = METHODS
+        .into_iter()
+        .filter(|(_, n)| only.as_ref().is_none_or(|o| o.iter().any(|m| m == n)))
+        .collect();
     let regions = [
         Region::NoDelay,
         Region::Soft,
@@ -328,7 +343,7 @@ fn main() {
             } else {
                 no_ref += 1;
             }
-            let per_method: Vec<Vec<Option<Outcome>>> = METHODS
+            let per_method: Vec<Vec<Option<Outcome>>> = methods
                 .iter()
                 .map(|&(method, _)| {
                     tols.iter()
@@ -387,7 +402,7 @@ fn main() {
             let common: Vec<usize> = (0..pts.len())
                 .filter(|&i| pts[i].iter().all(|m| m[ti].is_some()))
                 .collect();
-            for (mi, &(_, name)) in METHODS.iter().enumerate() {
+            for (mi, &(_, name)) in methods.iter().enumerate() {
                 let failures = pts.iter().filter(|m| m[mi][ti].is_none()).count();
                 let (mut rhs, mut wall, mut cpu) = (0u64, 0.0, 0.0);
                 let (mut errs, mut early) = (Vec::new(), Vec::new());
@@ -432,7 +447,7 @@ fn main() {
     println!("|---|---|{}", "---:|".repeat(targets.len()));
     for (ri, &region) in regions.iter().enumerate() {
         let pts = &results[ri];
-        for (mi, &(_, name)) in METHODS.iter().enumerate() {
+        for (mi, &(_, name)) in methods.iter().enumerate() {
             let cells: Vec<String> = targets
                 .iter()
                 .map(|&target| {
