@@ -7,7 +7,9 @@
 //! receives them strictly in position order, so the rows on disk do not depend on the number of
 //! threads. A worker never takes a position more than `lookahead` ahead of the next one the
 //! consumer waits for, which bounds the outputs held in memory by `lookahead + threads · chunk`
-//! whatever the number of jobs.
+//! whatever the number of jobs. A worker sends the outputs of a chunk in one message, so the
+//! consumer wakes once per chunk, not once per job (with ~20 µs jobs the per-message wake-ups
+//! cost the consumer thread as much as the Parquet encoding).
 //!
 //! A stop request (a signal) ends the hand-out of new positions. The consumer then keeps
 //! receiving the outputs of the jobs already started, for at most `grace`, and returns how far
@@ -113,21 +115,25 @@ impl Positions {
     }
 }
 
-struct Shared {
+struct Shared<T> {
     /// (next position to hand out, positions delivered to the consumer).
     state: Mutex<(u64, u64)>,
+    /// Chunks the consumer is done with: the workers drop them, so that freeing the outputs'
+    /// allocations (made on the workers' threads) does not cost the consumer's thread.
+    delivered_chunks: Mutex<Vec<Vec<T>>>,
     moved: Condvar,
     /// Set when the consumer gives up (error, stop, or done): workers take nothing more.
     quit: AtomicBool,
 }
 
 enum Message<T> {
-    Done(u64, T),
+    /// The outputs of the chunk starting at this position, in position order.
+    Done(u64, Vec<T>),
     Panicked(u64),
 }
 
 /// Run `compute(id)` for every position of `jobs` on `opts.threads` workers and hand the
-/// outputs to `sink(id, output)` in position order.
+/// outputs to `sink(id, &output)` in position order (the workers drop them afterwards).
 ///
 /// Workers check `stop` before taking a chunk. `sink` runs on the calling thread. On
 /// [`Outcome::Complete`] every worker has been joined; after a stop or an error, workers still
@@ -138,7 +144,7 @@ pub fn run_ordered<T, E>(
     opts: &Options,
     stop: &Arc<AtomicBool>,
     compute: Arc<dyn Fn(u64) -> T + Send + Sync>,
-    sink: &mut dyn FnMut(u64, T) -> Result<(), E>,
+    sink: &mut dyn FnMut(u64, &T) -> Result<(), E>,
 ) -> Result<Outcome, OrderedError<E>>
 where
     T: Send + 'static,
@@ -152,6 +158,7 @@ where
     let lookahead = (opts.lookahead as u64).max(chunk);
     let shared = Arc::new(Shared {
         state: Mutex::new((0, 0)),
+        delivered_chunks: Mutex::new(Vec::new()),
         moved: Condvar::new(),
         quit: AtomicBool::new(false),
     });
@@ -186,7 +193,7 @@ where
     result
 }
 
-fn give_up(shared: &Shared) {
+fn give_up<T>(shared: &Shared<T>) {
     shared.quit.store(true, Ordering::SeqCst);
     shared.moved.notify_all();
 }
@@ -198,7 +205,7 @@ fn join_all(handles: Vec<JoinHandle<()>>) {
 }
 
 fn worker<T>(
-    shared: &Shared,
+    shared: &Shared<T>,
     positions: &Positions,
     compute: &(dyn Fn(u64) -> T + Send + Sync),
     stop: &AtomicBool,
@@ -208,6 +215,11 @@ fn worker<T>(
 ) {
     let total = positions.len();
     loop {
+        let done = shared
+            .delivered_chunks
+            .lock()
+            .map(|mut d| std::mem::take(&mut *d));
+        drop(done);
         let start = {
             let Ok(mut st) = shared.state.lock() else {
                 return;
@@ -231,16 +243,21 @@ fn worker<T>(
                 };
             }
         };
-        for pos in start..(start + chunk).min(total) {
+        // one message per chunk: the consumer wakes once per chunk, not once per job
+        let end = (start + chunk).min(total);
+        let mut outs = Vec::with_capacity((end - start) as usize);
+        for pos in start..end {
             let id = positions.id(pos);
-            let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| compute(id)));
-            let msg = match out {
-                Ok(v) => Message::Done(pos, v),
-                Err(_) => Message::Panicked(id),
-            };
-            if tx.send(msg).is_err() {
-                return; // the consumer is gone
+            match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| compute(id))) {
+                Ok(v) => outs.push(v),
+                Err(_) => {
+                    let _ = tx.send(Message::Panicked(id));
+                    return;
+                }
             }
+        }
+        if tx.send(Message::Done(start, outs)).is_err() {
+            return; // the consumer is gone
         }
     }
 }
@@ -249,12 +266,13 @@ fn consume<T, E>(
     jobs: &Positions,
     grace: Duration,
     stop: &AtomicBool,
-    shared: &Shared,
+    shared: &Shared<T>,
     rx: &Receiver<Message<T>>,
-    sink: &mut dyn FnMut(u64, T) -> Result<(), E>,
+    sink: &mut dyn FnMut(u64, &T) -> Result<(), E>,
 ) -> Result<Outcome, OrderedError<E>> {
     let total = jobs.len();
-    let mut pending: BTreeMap<u64, T> = BTreeMap::new();
+    // chunks by their first position (chunks start at multiples of the chunk size)
+    let mut pending: BTreeMap<u64, Vec<T>> = BTreeMap::new();
     let mut delivered = 0u64;
     let mut deadline: Option<Instant> = None;
     let poll = Duration::from_millis(20);
@@ -273,12 +291,17 @@ fn consume<T, E>(
             }
         }
         match rx.recv_timeout(poll) {
-            Ok(Message::Done(pos, v)) => {
-                pending.insert(pos, v);
+            Ok(Message::Done(pos, outs)) => {
+                pending.insert(pos, outs);
                 let before = delivered;
-                while let Some(v) = pending.remove(&delivered) {
-                    sink(jobs.id(delivered), v).map_err(OrderedError::Sink)?;
-                    delivered += 1;
+                while let Some(outs) = pending.remove(&delivered) {
+                    for v in &outs {
+                        sink(jobs.id(delivered), v).map_err(OrderedError::Sink)?;
+                        delivered += 1;
+                    }
+                    if let Ok(mut d) = shared.delivered_chunks.lock() {
+                        d.push(outs);
+                    }
                 }
                 if delivered > before {
                     if let Ok(mut st) = shared.state.lock() {
@@ -323,8 +346,8 @@ mod tests {
     ) -> (Vec<(u64, u64)>, Outcome) {
         let stop = Arc::new(AtomicBool::new(false));
         let mut got = Vec::new();
-        let mut sink = |id: u64, v: u64| -> Result<(), ()> {
-            got.push((id, v));
+        let mut sink = |id: u64, v: &u64| -> Result<(), ()> {
+            got.push((id, *v));
             Ok(())
         };
         let out = run_ordered(jobs, o, &stop, compute, &mut sink).unwrap();
@@ -368,7 +391,7 @@ mod tests {
             id
         });
         let stop = Arc::new(AtomicBool::new(false));
-        let mut sink = |_id: u64, _v: u64| -> Result<(), ()> {
+        let mut sink = |_id: u64, _v: &u64| -> Result<(), ()> {
             std::thread::sleep(Duration::from_micros(200)); // a slow writer
             delivered.fetch_add(1, Ordering::SeqCst);
             Ok(())
@@ -422,7 +445,7 @@ mod tests {
             id
         });
         let mut got = Vec::new();
-        let mut sink = |id: u64, _v: u64| -> Result<(), ()> {
+        let mut sink = |id: u64, _v: &u64| -> Result<(), ()> {
             got.push(id);
             Ok(())
         };
@@ -452,7 +475,7 @@ mod tests {
             id
         });
         let mut got = Vec::new();
-        let mut sink = |id: u64, _v: u64| -> Result<(), ()> {
+        let mut sink = |id: u64, _v: &u64| -> Result<(), ()> {
             got.push(id);
             Ok(())
         };
@@ -478,7 +501,7 @@ mod tests {
         let jobs = Positions::new(&[(0, 10_000)]);
         let stop = Arc::new(AtomicBool::new(false));
         let compute: Arc<dyn Fn(u64) -> u64 + Send + Sync> = Arc::new(|id| id);
-        let mut sink = |id: u64, _v: u64| -> Result<(), String> {
+        let mut sink = |id: u64, _v: &u64| -> Result<(), String> {
             if id == 17 {
                 Err("disk full".into())
             } else {
@@ -497,7 +520,7 @@ mod tests {
             assert!(id != 5, "boom");
             id
         });
-        let mut sink = |_id: u64, _v: u64| -> Result<(), ()> { Ok(()) };
+        let mut sink = |_id: u64, _v: &u64| -> Result<(), ()> { Ok(()) };
         let err = run_ordered(&jobs, &opts(2, 1, 4), &stop, compute, &mut sink).unwrap_err();
         assert!(matches!(err, OrderedError::WorkerPanic { job_id: 5 }));
     }
