@@ -310,6 +310,19 @@ impl Rows {
         Self::new(&R::columns())
     }
 
+    /// Room for `n` more rows in every column.
+    pub fn reserve(&mut self, n: usize) {
+        for c in &mut self.cols {
+            match c {
+                ColumnData::F64(v) => v.reserve(n),
+                ColumnData::U32(v) => v.reserve(n),
+                ColumnData::U64(v) => v.reserve(n),
+                ColumnData::Bool(v) => v.reserve(n),
+                ColumnData::Str(v) => v.reserve(n),
+            }
+        }
+    }
+
     /// Append a row (a record of another shape than the columns is remembered as a mismatch
     /// and refused by the writer).
     pub fn push<R: Record>(&mut self, r: &R) {
@@ -649,9 +662,7 @@ impl RowBatcher {
             // the types were checked above
             let _ = b.append(d);
         }
-        for _ in 0..rows.len {
-            self.job_id.append_value(job_id);
-        }
+        self.job_id.append_value_n(job_id, rows.len);
         self.len += rows.len;
         Ok(())
     }

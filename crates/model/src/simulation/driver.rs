@@ -154,7 +154,10 @@ pub fn simulate(p: &Params, schedule: &[ScheduleChange], opts: &SimulationOption
         opts.stick_tol,
         equilibrium(&last).x,
     );
-    let mut timeseries = Vec::new();
+    // one allocation for the samples (20 000 per 1000 time units at the bench's 0.05)
+    let mut timeseries = Vec::with_capacity(opts.output_interval.map_or(0, |dt| {
+        ((opts.t_end / dt).clamp(0.0, 1e7) as usize).saturating_add(2)
+    }));
     let mut next_sample = 0u64;
     let mut seg_summaries = Vec::new();
     for (k, (start, q)) in segments.iter().enumerate() {

@@ -463,6 +463,7 @@ impl Kind for Settings {
         let sim = r.simulation;
         if self.output_interval.is_some() {
             let ts = out.side(&TIMESERIES);
+            ts.reserve(sim.timeseries.len());
             for &[tau, x, u, z] in &sim.timeseries {
                 ts.push(&Sample { tau, x, u, z });
             }
