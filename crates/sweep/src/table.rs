@@ -573,17 +573,10 @@ impl Builder {
     /// Append a column's data; `Err` (nothing appended) if its type is not this builder's.
     fn append(&mut self, c: &ColumnData) -> Result<(), DataType> {
         match (self, c) {
-            (Builder::F64(b), ColumnData::F64(v)) => {
-                // no nulls (time series, most summaries): one bulk append
-                let vals: Vec<f64> = v.iter().flatten().copied().collect();
-                if vals.len() == v.len() {
-                    b.append_slice(&vals);
-                } else {
-                    v.iter().for_each(|x| b.append_option(*x));
-                }
-            }
-            (Builder::U32(b), ColumnData::U32(v)) => v.iter().for_each(|x| b.append_option(*x)),
-            (Builder::U64(b), ColumnData::U64(v)) => v.iter().for_each(|x| b.append_option(*x)),
+            // one reservation and no per-value null bookkeeping until a null appears
+            (Builder::F64(b), ColumnData::F64(v)) => b.extend_from_iter_option(v.iter().copied()),
+            (Builder::U32(b), ColumnData::U32(v)) => b.extend_from_iter_option(v.iter().copied()),
+            (Builder::U64(b), ColumnData::U64(v)) => b.extend_from_iter_option(v.iter().copied()),
             (Builder::Bool(b), ColumnData::Bool(v)) => v.iter().for_each(|x| b.append_option(*x)),
             (Builder::Str(b), ColumnData::Str(v)) => {
                 v.iter().for_each(|x| b.append_option(x.as_deref()))
