@@ -310,6 +310,19 @@ impl Rows {
         Self::new(&R::columns())
     }
 
+    /// Room for `n` more rows in every column.
+    pub fn reserve(&mut self, n: usize) {
+        for c in &mut self.cols {
+            match c {
+                ColumnData::F64(v) => v.reserve(n),
+                ColumnData::U32(v) => v.reserve(n),
+                ColumnData::U64(v) => v.reserve(n),
+                ColumnData::Bool(v) => v.reserve(n),
+                ColumnData::Str(v) => v.reserve(n),
+            }
+        }
+    }
+
     /// Append a row (a record of another shape than the columns is remembered as a mismatch
     /// and refused by the writer).
     pub fn push<R: Record>(&mut self, r: &R) {
@@ -560,9 +573,10 @@ impl Builder {
     /// Append a column's data; `Err` (nothing appended) if its type is not this builder's.
     fn append(&mut self, c: &ColumnData) -> Result<(), DataType> {
         match (self, c) {
-            (Builder::F64(b), ColumnData::F64(v)) => v.iter().for_each(|x| b.append_option(*x)),
-            (Builder::U32(b), ColumnData::U32(v)) => v.iter().for_each(|x| b.append_option(*x)),
-            (Builder::U64(b), ColumnData::U64(v)) => v.iter().for_each(|x| b.append_option(*x)),
+            // one reservation and no per-value null bookkeeping until a null appears
+            (Builder::F64(b), ColumnData::F64(v)) => b.extend_from_iter_option(v.iter().copied()),
+            (Builder::U32(b), ColumnData::U32(v)) => b.extend_from_iter_option(v.iter().copied()),
+            (Builder::U64(b), ColumnData::U64(v)) => b.extend_from_iter_option(v.iter().copied()),
             (Builder::Bool(b), ColumnData::Bool(v)) => v.iter().for_each(|x| b.append_option(*x)),
             (Builder::Str(b), ColumnData::Str(v)) => {
                 v.iter().for_each(|x| b.append_option(x.as_deref()))
@@ -641,9 +655,7 @@ impl RowBatcher {
             // the types were checked above
             let _ = b.append(d);
         }
-        for _ in 0..rows.len {
-            self.job_id.append_value(job_id);
-        }
+        self.job_id.append_value_n(job_id, rows.len);
         self.len += rows.len;
         Ok(())
     }
