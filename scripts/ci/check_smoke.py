@@ -144,7 +144,10 @@ def main(root: Path):
             ends = duckdb.sql(f"SELECT DISTINCT curve, leg, \"end\" FROM read_parquet('{glob}') ORDER BY 1, 2").fetchall()
             check((0, "up", "generalized_hopf") in ends, f"fold_curve: ends {ends}")
             gh = pl.read_parquet(str(d / "generalized_hopf" / "*.parquet"))
-            check(gh.height == 1 and abs(gh["kc1"][0] - 7.40) < 0.01, f"fold_curve: generalized Hopf {gh}")
+            # refined on the Hopf curve: the l1 root of `criticality` (7.4028560); the curve's own
+            # end, extrapolated on this coarse mesh, within 1e-3 of it
+            check(gh.height == 1 and abs(gh["kc1"][0] - 7.402856) < 1e-6, f"fold_curve: generalized Hopf {gh}")
+            check(abs(gh["extrapolated_curve_param"][0] - gh["kc1"][0]) < 1e-3, "fold_curve: the curve ends at the point")
             check(abs(gh["l1"][0]) < 1e-3 * gh["l1_scale"][0] and gh["l2"][0] < 0, "fold_curve: l1 ~ 0, l2 < 0")
             hp = pl.read_parquet(str(d / "hopf_points" / "*.parquet"))
             ks = sorted(set(hp["kc1"].to_list()))

@@ -23,6 +23,7 @@
 
 use crate::criticality::Branch as HopfSide;
 use crate::lugre_ad::{check_smoothing, eq7_generic};
+use crate::periodic_orbit::HopfInRange;
 use crate::periodic_orbit::{
     PeriodicOrbitError, PeriodicOrbitOptions, hopf_points, periodic_orbit_branches,
 };
@@ -235,13 +236,21 @@ impl CurveEnd {
 pub struct GeneralizedHopf {
     /// Which leg of the curve ends there.
     pub leg: Leg,
-    /// `p1` extrapolated from the fold curve.
+    /// `p1` at the generalized Hopf point: the Hopf point of the equilibrium where `l1` = 0,
+    /// refined along the Hopf curve from the curve's end.
     pub p1: f64,
-    /// `p2` extrapolated from the fold curve.
+    /// `p2` there.
     pub p2: f64,
-    /// `2π/T` extrapolated from the fold curve.
+    /// The Hopf frequency there.
     pub omega: f64,
-    /// The Hopf point of the equilibrium in `p1` at that `p2` nearest to `p1` (NaN if none).
+    /// `p1` of the fold curve's end, extrapolated to amplitude 0.
+    pub curve_p1: f64,
+    /// `p2` of the fold curve's end.
+    pub curve_p2: f64,
+    /// `2π/T` at the fold curve's end.
+    pub curve_omega: f64,
+    /// The Hopf point of the equilibrium in `p1` at `curve_p2` nearest to `curve_p1` (NaN if
+    /// none): how close the curve's end lies to the Hopf curve.
     pub hopf_p1: f64,
     /// Its frequency.
     pub hopf_omega: f64,
@@ -353,7 +362,37 @@ fn summarise(problem: &LuGreFold, pt: &periodic::FoldPoint, leg: Leg) -> FoldCur
     }
 }
 
-/// The Hopf point, `l1` and `l2` at the generalized Hopf end `(p1, p2, ω)`.
+/// The Hopf point of the equilibrium in `p1` nearest to `p1` at `(p1, p2)` (searched within
+/// 5 % of the branch range around it) and its `l1`.
+fn hopf_near(
+    problem: &LuGreFold,
+    opts: &FoldCurveOptions,
+    p1: f64,
+    p2: f64,
+) -> Result<(HopfInRange, Params, normal_form::HopfNormalForm), String> {
+    let at = problem.params_at(p1, p2);
+    let (lo, hi) = opts.branch.range;
+    let w = 0.05 * (hi - lo);
+    let search = PeriodicOrbitOptions {
+        range: ((p1 - w).max(lo), (p1 + w).min(hi)),
+        search_points: 40,
+        ..opts.branch.clone()
+    };
+    let found = hopf_points(&at, &search).map_err(|e| format!("hopf point: {e}"))?;
+    let h = found
+        .into_iter()
+        .min_by(|a, b| (a.param - p1).abs().total_cmp(&(b.param - p1).abs()))
+        .ok_or_else(|| "no Hopf point near the end".to_string())?;
+    let mut hp = at;
+    hp.set(&opts.branch.param, h.param);
+    let nf = crate::criticality::first_lyapunov_with(&hp, h.omega, &opts.normal_form)
+        .map_err(|e| format!("normal form: {e}"))?;
+    Ok((h, hp, nf))
+}
+
+/// The generalized Hopf point near the curve's extrapolated end `(p1, p2, ω)`: the root of
+/// `l1` along the Hopf curve (secant iteration in `p2`, each iterate the Hopf point in `p1`
+/// there), then `l2` at it. The curve's end is kept in `curve_p1`, `curve_p2`, `curve_omega`.
 fn generalized_hopf(
     problem: &LuGreFold,
     opts: &FoldCurveOptions,
@@ -365,6 +404,9 @@ fn generalized_hopf(
         p1,
         p2,
         omega,
+        curve_p1: p1,
+        curve_p2: p2,
+        curve_omega: omega,
         hopf_p1: f64::NAN,
         hopf_omega: f64::NAN,
         side: None,
@@ -373,33 +415,41 @@ fn generalized_hopf(
         l2: f64::NAN,
         status: "ok".into(),
     };
-    let at = problem.params_at(p1, p2);
-    let (lo, hi) = opts.branch.range;
-    let w = 0.05 * (hi - lo);
-    let search = PeriodicOrbitOptions {
-        range: ((p1 - w).max(lo), (p1 + w).min(hi)),
-        search_points: 40,
-        ..opts.branch.clone()
-    };
-    let found = match hopf_points(&at, &search) {
-        Ok(f) => f,
+    let (mut h, mut hp, mut nf) = match hopf_near(problem, opts, p1, p2) {
+        Ok(x) => x,
         Err(e) => {
-            gh.status = format!("hopf point: {e}");
+            gh.status = e;
             return gh;
         }
     };
-    let Some(h) = found
-        .into_iter()
-        .min_by(|a, b| (a.param - p1).abs().total_cmp(&(b.param - p1).abs()))
-    else {
-        gh.status = "no Hopf point near the end".into();
-        return gh;
-    };
     gh.hopf_p1 = h.param;
     gh.hopf_omega = h.omega;
+    // secant on l1(p2) along the Hopf curve, from the extrapolated end
+    let (r_lo, r_hi) = opts.curve_range;
+    let mut x0 = p2;
+    let mut f0 = nf.l1;
+    let mut x1 = (p2 + 1e-3 * (1.0 + p2.abs())).clamp(r_lo, r_hi);
+    for _ in 0..30 {
+        let (h1, hp1, nf1) = match hopf_near(problem, opts, h.param, x1) {
+            Ok(x) => x,
+            Err(e) => {
+                gh.status = e;
+                return gh;
+            }
+        };
+        (h, hp, nf) = (h1, hp1, nf1);
+        let f1 = nf.l1;
+        let tol = 1e-12 * (1.0 + x1.abs());
+        if f1 == 0.0 || f1 == f0 || (x1 - x0).abs() <= tol {
+            break;
+        }
+        let x2 = (x1 - f1 * (x1 - x0) / (f1 - f0)).clamp(r_lo, r_hi);
+        (x0, f0, x1) = (x1, f1, x2);
+    }
+    gh.p2 = x1;
+    gh.p1 = h.param;
+    gh.omega = h.omega;
     gh.side = Some(h.side);
-    let mut hp = at;
-    hp.set(&opts.branch.param, h.param);
     match crate::bautin::second_lyapunov(&hp, h.omega, &opts.normal_form) {
         Ok(nf) => {
             gh.l1 = nf.hopf.l1;
@@ -411,10 +461,10 @@ fn generalized_hopf(
     gh
 }
 
-/// Continue one leg; a failure becomes the leg's end.
 /// A leg of a curve (none when it failed at its first point) and how it ended.
 type LegResult = (Option<periodic::FoldCurve>, CurveEnd);
 
+/// Continue one leg; a failure becomes the leg's end.
 fn leg(problem: &LuGreFold, fold: &Orbit, p2: f64, dir: Leg, fo: &FoldOptions) -> LegResult {
     let sign = if dir == Leg::Up { 1.0 } else { -1.0 };
     match periodic::continue_fold(problem, fold, p2, sign, fo) {

@@ -320,3 +320,56 @@ fn bad_fold_curve_options_are_errors() {
     assert!(LuGreFold::new(p, "vb", "vb", 0.0).is_err());
     assert!(LuGreFold::new(p, "vb", "kc1", -1.0).is_err());
 }
+
+/// At another delay (t1 = 1) the curve from the upper fold at kc1 = 6.3 ends at the gain where
+/// `criticality` finds l1 of the upper Hopf point changing sign (an independent route: a scan
+/// in kc1 with bisection on l1, no periodic orbits), to 1e-4, at the Hopf point there.
+#[test]
+fn curve_end_at_t1_1_is_the_gain_where_l1_changes_sign() {
+    let p = Params {
+        kc1: 6.3,
+        t1: 1.0,
+        ..Params::paper()
+    };
+    let opts = FoldCurveOptions {
+        curve_range: (6.0, 7.5),
+        threads: 2,
+        numerics: periodic::Options {
+            max_points: 1000,
+            ..numerics()
+        },
+        ..options()
+    };
+    let curves = fold_curves(&p, &opts).unwrap();
+    let c = curves
+        .iter()
+        .find(|c| c.start_p1 > 0.12)
+        .expect("the upper fold at kc1 = 6.3");
+    let CurveEnd::Ended(FoldEnd::GeneralizedHopf { param, param2, .. }) = c.ends[1] else {
+        let last = c.points.last().unwrap();
+        panic!(
+            "up end {:?} after {} points, last {last:?}",
+            c.ends[1],
+            c.points.len()
+        );
+    };
+    let root = model::criticality::supercritical_gain(
+        &p,
+        12.0,
+        &model::criticality::UpperHopfOptions::default(),
+    )
+    .unwrap();
+    let gh = &c.generalized_hopf[0];
+    eprintln!(
+        "t1 = 1: curve end kc1 {param2:.7} vb {param:.8}; refined kc1 {:.9} vb {:.9}; \
+         l1 root kc1 {:.9} vb {:.9}",
+        gh.p2, gh.p1, root.kc1, root.location.vb
+    );
+    assert_eq!((gh.curve_p1, gh.curve_p2), (param, param2));
+    // the curve's own end within 1e-2 (extrapolated from points that approach it
+    // tangentially); the refined point to the bisection's accuracy
+    assert!((param2 - root.kc1).abs() < 1e-2, "{param2} vs {}", root.kc1);
+    assert!((gh.p2 - root.kc1).abs() < 1e-6, "{} vs {}", gh.p2, root.kc1);
+    assert!((gh.p1 - root.location.vb).abs() < 1e-8);
+    assert!(gh.l2 < 0.0 && gh.l1.abs() < 1e-9 * gh.l1_scale, "{gh:?}");
+}

@@ -143,22 +143,27 @@ crate::record! {
     /// A generalized Hopf point at the end of a curve leg.
     #[derive(Clone, Debug, PartialEq)]
     pub struct GeneralizedHopfRow {
-        /// The parameters there (both continued ones extrapolated from the curve), status
-        /// (ok, or why the Hopf point or the normal form failed), message.
+        /// The parameters at the generalized Hopf point (the Hopf point where l1 = 0, refined
+        /// along the Hopf curve from the curve's end), status (ok, or why the Hopf point or
+        /// the normal form failed), message.
         pub head: Head,
         /// The curve.
         pub curve: Option<u32>,
         /// Its leg.
         pub leg: Option<String>,
-        /// 2π/T extrapolated from the curve.
+        /// The Hopf frequency there.
         pub omega: Option<f64>,
-        /// The Hopf point of the equilibrium in `param` at that `curve_param`.
+        /// `param` at the fold curve's end, extrapolated to amplitude 0.
+        pub extrapolated_param: Option<f64>,
+        /// `curve_param` there.
+        pub extrapolated_curve_param: Option<f64>,
+        /// The Hopf point of the equilibrium in `param` at the extrapolated `curve_param`.
         pub hopf_param: Option<f64>,
         /// Its frequency.
         pub hopf_omega: Option<f64>,
         /// upper ((v_bo)_h) or lower ((v_bo)_l).
         pub hopf: Option<String>,
-        /// l1 there (≈ 0).
+        /// l1 at the generalized Hopf point (≈ 0).
         pub l1: Option<f64>,
         /// The size of the terms of l1.
         pub l1_scale: Option<f64>,
@@ -449,6 +454,8 @@ impl Settings {
                 curve,
                 leg: Some(g.leg.as_str().to_string()),
                 omega: finite(g.omega),
+                extrapolated_param: finite(g.curve_p1),
+                extrapolated_curve_param: finite(g.curve_p2),
                 hopf_param: finite(g.hopf_p1),
                 hopf_omega: finite(g.hopf_omega),
                 hopf: g.side.map(|s| s.as_str().to_string()),
