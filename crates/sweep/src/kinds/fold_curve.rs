@@ -65,6 +65,7 @@ pub struct RawFoldCurve {
     curve_range: Option<Spanned<Vec<f64>>>,
     max_points: Option<Spanned<i64>>,
     end_amplitude: Option<Spanned<f64>>,
+    multipliers: Option<Spanned<bool>>,
     hopf_samples: Option<Spanned<i64>>,
 }
 
@@ -131,7 +132,7 @@ crate::record! {
         pub stick: Option<bool>,
         /// Modulus of the dominant nontrivial Floquet multiplier of the cycle at the fold: 1
         /// (the fold's own multiplier) unless another one is larger, which makes the cycle
-        /// unstable in a second direction too (null when not computed).
+        /// unstable in a second direction too (null unless `multipliers` is set).
         pub mu_abs: Option<f64>,
         /// Why the leg ended: generalized_hopf, cusp, left_box, max_points, step_too_small, or
         /// a failure class.
@@ -209,7 +210,10 @@ impl Kind for Settings {
             None => (&empty, cx.kind_span()),
         };
         let key = |k: &str| format!("fold_curve.{k}");
-        let branch = branch_from_raw(cx, &r.branch(), span.clone(), "fold_curve", "branch_points")?;
+        let mut branch =
+            branch_from_raw(cx, &r.branch(), span.clone(), "fold_curve", "branch_points")?;
+        // the branches only supply their folds (found from the tangent): no multipliers
+        branch.options.numerics.multipliers = false;
         let curve_param: Param = match &r.curve_param {
             None => Param::Kc1,
             Some(s) => s.get_ref().parse().map_err(|e: model::UnknownParam| {
@@ -270,6 +274,7 @@ impl Kind for Settings {
         let numerics = periodic::Options {
             max_points: cx.int(&r.max_points, &key("max_points"), dn.max_points as u64, 1, 1_000_000)?
                 as usize,
+            multipliers: r.multipliers.as_ref().is_some_and(|s| *s.get_ref()),
             ..branch.options.numerics.clone()
         };
         let options = FoldCurveOptions {
@@ -382,6 +387,7 @@ impl Kind for Settings {
             kv("curve_range", format!("[{}, {}]", o.curve_range.0, o.curve_range.1)),
             kv("max_points", o.numerics.max_points),
             kv("end_amplitude", o.end_amplitude),
+            kv("multipliers", o.numerics.multipliers),
             kv("hopf_samples", self.hopf_samples),
         ]);
         v
@@ -506,5 +512,54 @@ impl Settings {
             }
         }
         rows
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Plan;
+    use std::path::Path;
+
+    fn settings(section: &str) -> Settings {
+        let plan = Plan::from_str(
+            Path::new("fc.toml"),
+            &format!("kind = \"fold_curve\"\n[params]\nt1 = 0.75\n[fold_curve]\n{section}"),
+        )
+        .unwrap();
+        match plan.task {
+            crate::kinds::Task::FoldCurve(s) => s,
+            t => panic!("{t:?}"),
+        }
+    }
+
+    #[test]
+    fn defaults_and_keys_reach_the_model_options() {
+        let s = settings("");
+        let d = FoldCurveOptions::default();
+        assert_eq!((s.param, s.curve_param), (Param::Vb, Param::Kc1));
+        assert_eq!(s.options.curve_range, d.curve_range);
+        assert_eq!(s.options.numerics.max_points, d.numerics.max_points);
+        assert!(!s.options.numerics.multipliers);
+        assert!(!s.options.branch.numerics.multipliers, "branches: folds only");
+        assert_eq!(s.options.branch.numerics.max_points, 2000);
+        assert_eq!(s.hopf_samples, 100);
+        let s = settings(
+            "range = [0.02, 0.5]\ncurve_param = \"t1\"\ncurve_range = [0.5, 1.0]\n\
+             branch_points = 300\nmax_points = 50\nintervals = 40\nmultipliers = true\n\
+             end_amplitude = 0.01\nhopf_samples = 7\n",
+        );
+        assert_eq!(s.curve_param, Param::T1);
+        assert_eq!(s.options.curve_param, "t1");
+        assert_eq!(s.options.curve_range, (0.5, 1.0));
+        assert_eq!(s.options.branch.range, (0.02, 0.5));
+        assert_eq!(s.options.branch.numerics.max_points, 300);
+        assert_eq!(s.options.numerics.max_points, 50);
+        assert_eq!(s.options.numerics.intervals, 40);
+        assert_eq!(s.options.branch.numerics.intervals, 40);
+        assert!(s.options.numerics.multipliers);
+        assert_eq!(s.options.end_amplitude, 0.01);
+        assert_eq!(s.hopf_samples, 7);
+        assert_eq!(s.options.threads, 1, "set by the run loop, not the config");
     }
 }
