@@ -31,11 +31,11 @@ struct HopfRows {
 /// The figure.
 pub fn figure(t: &Table, with: Option<&Table>) -> Result<Figure, PlotError> {
     super::no_with(with)?;
-    let (p1n, p2n, range_low) = match t.plan().map(|p| p.task) {
+    let (p1n, p2n, range) = match t.plan().map(|p| p.task) {
         Some(Task::FoldCurve(s)) => (
             s.param.name(),
             s.curve_param.name(),
-            Some(s.options.branch.range.0),
+            Some(s.options.branch.range),
         ),
         _ => ("vb", "kc1", None),
     };
@@ -192,7 +192,7 @@ pub fn figure(t: &Table, with: Option<&Table>) -> Result<Figure, PlotError> {
                     })
                 })
                 .collect();
-            if let (Some(&first), Some(lo)) = (pts.first(), range_low)
+            if let (Some(&first), Some((lo, _))) = (pts.first(), range)
                 && hopf.upper[first]
             {
                 // no lower Hopf point in range below it: unstable from the range's bottom
