@@ -1,11 +1,20 @@
-//! Sparse LU of the collocation Jacobian (faer's supernodal/simplicial LU with COLAMD ordering
-//! and partial pivoting). The symbolic factorisation is kept and reused as long as the pattern
-//! of the assembled entries is unchanged (same mesh, same intervals of the delayed points).
+//! Sparse LU of the collocation Jacobian (faer's supernodal LU with COLAMD ordering and partial
+//! pivoting). The symbolic factorisation is kept and reused as long as the pattern of the
+//! assembled entries is unchanged (same mesh, same intervals of the delayed points); the numeric
+//! factors and the scratch memory of the factorisation are reused across factorisations.
+//!
+//! The supernodal variant is forced: each collocation row couples to the interval one delay
+//! earlier, which fills the factors into dense blocks that the supernodal kernels (dense
+//! matrix products on the supernodes) handle several times faster than the column-by-column
+//! simplicial LU that faer's automatic choice picks for these matrices.
 
-use faer::linalg::solvers::SolveCore;
-use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::linalg::lu::{
+    LuRef, LuSymbolicParams, NumericLu, SymbolicLu, factorize_symbolic_lu,
+};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{Conj, Mat};
+use faer::{Conj, Mat, Par};
 
 /// A factorisation failure (a numerically singular matrix).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -22,7 +31,11 @@ pub(crate) struct SparseSolver {
     slot: Vec<usize>,
     val: Vec<f64>,
     symbolic: Option<SymbolicLu<usize>>,
-    lu: Option<Lu<usize, f64>>,
+    numeric: NumericLu<usize, f64>,
+    /// whether `numeric` holds the factors of the last matrix
+    factored: bool,
+    /// scratch of the numeric factorisation
+    mem: Option<MemBuffer>,
     /// symbolic factorisations computed (statistics)
     pub symbolic_count: usize,
 }
@@ -30,6 +43,7 @@ pub(crate) struct SparseSolver {
 impl SparseSolver {
     /// Factorise the `n × n` matrix given by `triplets` (duplicates are summed).
     pub fn factor(&mut self, n: usize, triplets: &[(u32, u32, f64)]) -> Result<(), Singular> {
+        self.factored = false;
         let same = n == self.n
             && self.keys.len() == triplets.len()
             && self
@@ -47,15 +61,25 @@ impl SparseSolver {
         if self.val.iter().any(|v| !v.is_finite()) {
             return Err(Singular);
         }
+        let symbolic = self.symbolic.as_ref().ok_or(Singular)?;
         let sym = SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx);
         let mat = SparseColMatRef::new(sym, &self.val);
-        let symbolic = self.symbolic.clone().ok_or(Singular)?;
-        let lu = Lu::try_new_with_symbolic(symbolic, mat).map_err(|_| Singular)?;
-        self.lu = Some(lu);
+        let mem = self.mem.as_mut().ok_or(Singular)?;
+        symbolic
+            .factorize_numeric_lu(
+                &mut self.numeric,
+                mat,
+                Par::Seq,
+                MemStack::new(mem),
+                Default::default(),
+            )
+            .map_err(|_| Singular)?;
+        self.factored = true;
         Ok(())
     }
 
     fn build_pattern(&mut self, n: usize, triplets: &[(u32, u32, f64)]) -> Result<(), Singular> {
+        self.symbolic = None;
         self.n = n;
         self.keys = triplets.iter().map(|t| (t.0, t.1)).collect();
         let mut order: Vec<usize> = (0..triplets.len()).collect();
@@ -78,22 +102,49 @@ impl SparseSolver {
         }
         self.val = vec![0.0; self.row_idx.len()];
         let sym = SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx);
-        self.symbolic = Some(SymbolicLu::try_new(sym).map_err(|_| Singular)?);
+        let params = LuSymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            ..Default::default()
+        };
+        let symbolic = factorize_symbolic_lu(sym, params).map_err(|_| Singular)?;
         self.symbolic_count += 1;
+        let req = symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default());
+        self.mem = Some(MemBuffer::try_new(req).map_err(|_| Singular)?);
+        self.symbolic = Some(symbolic);
         Ok(())
+    }
+
+    fn lu(&self) -> Option<LuRef<'_, usize, f64>> {
+        let symbolic = self.symbolic.as_ref()?;
+        self.factored
+            .then(|| LuRef::new_unchecked(symbolic, &self.numeric))
     }
 
     /// Solve `A x = b` in place for the columns of `b`.
     pub fn solve_in_place(&self, b: &mut Mat<f64>) {
-        if let Some(lu) = &self.lu {
-            lu.solve_in_place_with_conj(Conj::No, b.as_mut());
-        }
+        self.solve_impl(b, false);
     }
 
     /// Solve `Aᵀ x = b` in place for the columns of `b`.
     pub fn solve_transpose_in_place(&self, b: &mut Mat<f64>) {
-        if let Some(lu) = &self.lu {
-            lu.solve_transpose_in_place_with_conj(Conj::No, b.as_mut());
+        self.solve_impl(b, true);
+    }
+
+    fn solve_impl(&self, b: &mut Mat<f64>, transpose: bool) {
+        let Some(lu) = self.lu() else {
+            return;
+        };
+        let req = lu
+            .symbolic()
+            .solve_in_place_scratch::<f64>(b.ncols(), Par::Seq);
+        let Ok(mut mem) = MemBuffer::try_new(req) else {
+            return;
+        };
+        let stack = MemStack::new(&mut mem);
+        if transpose {
+            lu.solve_transpose_in_place_with_conj(Conj::No, b.as_mut(), Par::Seq, stack);
+        } else {
+            lu.solve_in_place_with_conj(Conj::No, b.as_mut(), Par::Seq, stack);
         }
     }
 
