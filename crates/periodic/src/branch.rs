@@ -244,7 +244,6 @@ pub(crate) struct Corrector<'p, P: Problem + ?Sized> {
     pub triplets: Vec<(u32, u32, f64)>,
     res: Vec<f64>,
     pub solver: SparseSolver,
-    floquet_solver: SparseSolver,
     pub tol: f64,
     pub max_newton: usize,
     /// weights of the continuation inner product
@@ -269,7 +268,6 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
             triplets: Vec::new(),
             res: vec![0.0; lay.n_profile],
             solver: SparseSolver::default(),
-            floquet_solver: SparseSolver::default(),
             tol: opts.tol,
             max_newton: opts.max_newton,
             w,
@@ -479,7 +477,7 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
             &mut self.scratch,
         )
         .ok()?;
-        from_entries(&self.mesh, lay.d, &self.entries, &mut self.floquet_solver)
+        from_entries(&self.mesh, lay.d, &self.entries)
     }
 
     pub fn phase(&self, reference: &[f64]) -> (Vec<f64>, f64) {

@@ -15,12 +15,18 @@
 //! for `j = 1`, the end node), so the nonzero spectrum of the monodromy equals that of its
 //! restriction to those nodes (`eig(U Vᵀ) \ {0} = eig(Vᵀ U) \ {0}`): a dense matrix of the
 //! size of the referenced history (for LuGre at `τ/T ≈ 0.13`, 80 intervals, degree 4: ~50),
-//! built with one sparse LU of `J1` and one solve per referenced history node. All of its
+//! built with one solve with `J1` per referenced history node. All of its
 //! eigenvalues are computed (faer's dense QR), so nothing dominant is missed; an Arnoldi
 //! iteration would only pay off for much larger referenced histories.
+//!
+//! `J1` needs no sparse LU: its delayed points of wrap 0 lie earlier in the same period, so in
+//! the node order it is block lower triangular, one diagonal block of `m·d` rows per interval
+//! (the interval's collocation rows and its nodes after the first; the first block is the
+//! initial condition). The solves are block forward substitution, interval by interval like
+//! a time step of the collocation method, with a dense LU (partial pivoting) of each diagonal
+//! block, all right-hand sides at once.
 
 use crate::colloc::Entry;
-use crate::linalg::SparseSolver;
 use crate::mesh::Mesh;
 use num_complex::Complex64;
 
@@ -72,12 +78,7 @@ impl Floquet {
 }
 
 /// Multipliers from the collocation entries (with their wrap counts) of the solution.
-pub(crate) fn from_entries(
-    mesh: &Mesh,
-    d: usize,
-    entries: &[Entry],
-    solver: &mut SparseSolver,
-) -> Option<Floquet> {
+pub(crate) fn from_entries(mesh: &Mesh, d: usize, entries: &[Entry]) -> Option<Floquet> {
     let np = mesh.nodes() * d;
     let last = mesh.nodes() - 1;
     let coll_rows = mesh.intervals() * mesh.degree() * d;
@@ -126,7 +127,6 @@ pub(crate) fn from_entries(
     if ns == 0 {
         return None;
     }
-    solver.factor(np, &j1).ok()?;
     // right-hand sides −J0_j[:, c], one per state element that J0 touches
     let mut rhs = faer::Mat::<f64>::zeros(np, ns);
     let mut touched = vec![false; ns];
@@ -135,7 +135,8 @@ pub(crate) fn from_entries(
         rhs[(e.1 as usize, s)] -= e.3;
         touched[s] = true;
     }
-    solver.solve_in_place(&mut rhs);
+    let blocks = BlockLowerTriangular::new(mesh, d, &j1)?;
+    blocks.solve_in_place(&mut rhs)?;
     let mut m = faer::Mat::<f64>::zeros(ns, ns);
     for j in 1..=kmax {
         for c in 0..np {
@@ -194,4 +195,181 @@ pub(crate) fn from_entries(
     f.dominant = dominant;
     f.n_unstable = n_unstable;
     Some(f)
+}
+
+/// `J1` as block lower triangular: per interval, the dense diagonal block (LU with partial
+/// pivoting) and the entries left of it.
+struct BlockLowerTriangular {
+    /// first row (= column) of each block, and the end
+    starts: Vec<usize>,
+    /// per block: LU factors (row-major, `s × s`) and the row permutation
+    lu: Vec<(Vec<f64>, Vec<usize>)>,
+    /// entries left of the diagonal blocks, `(row, col, val)`, by row
+    lower: Vec<(usize, usize, f64)>,
+    /// per block: the range of `lower` with rows in it
+    lower_ranges: Vec<(usize, usize)>,
+}
+
+impl BlockLowerTriangular {
+    /// `None` if an entry lies right of its diagonal block or a block is singular.
+    fn new(mesh: &Mesh, d: usize, j1: &[(u32, u32, f64)]) -> Option<Self> {
+        let m = mesh.degree();
+        let nl = mesh.intervals();
+        let mut starts = Vec::with_capacity(nl + 2);
+        starts.push(0);
+        for i in 0..=nl {
+            starts.push((i * m + 1) * d);
+        }
+        let np = mesh.nodes() * d;
+        debug_assert_eq!(starts[nl + 1], np);
+        // block of each row
+        let block_of = |r: usize| -> usize { if r < d { 0 } else { (r / d - 1) / m + 1 } };
+        let nb = nl + 1;
+        let mut dense: Vec<Vec<f64>> = (0..nb)
+            .map(|b| {
+                let s = starts[b + 1] - starts[b];
+                vec![0.0; s * s]
+            })
+            .collect();
+        let mut lower: Vec<(usize, usize, f64)> = Vec::with_capacity(j1.len());
+        for &(r, c, v) in j1 {
+            let (r, c) = (r as usize, c as usize);
+            let b = block_of(r);
+            let (lo, hi) = (starts[b], starts[b + 1]);
+            if c >= hi {
+                return None;
+            }
+            if c >= lo {
+                let s = hi - lo;
+                dense[b][(r - lo) * s + (c - lo)] += v;
+            } else {
+                lower.push((r, c, v));
+            }
+        }
+        lower.sort_by_key(|e| e.0);
+        let mut lower_ranges = Vec::with_capacity(nb);
+        let mut k = 0;
+        for b in 0..nb {
+            let k0 = k;
+            while k < lower.len() && lower[k].0 < starts[b + 1] {
+                k += 1;
+            }
+            lower_ranges.push((k0, k));
+        }
+        let mut lu = Vec::with_capacity(nb);
+        for (b, mut a) in dense.into_iter().enumerate() {
+            let s = starts[b + 1] - starts[b];
+            let perm = dense_lu(&mut a, s)?;
+            lu.push((a, perm));
+        }
+        Some(Self {
+            starts,
+            lu,
+            lower,
+            lower_ranges,
+        })
+    }
+
+    /// `X ← J1⁻¹ X`; `None` if the result is not finite.
+    fn solve_in_place(&self, x: &mut faer::Mat<f64>) -> Option<()> {
+        let (np, k) = (x.nrows(), x.ncols());
+        // row-major copy: the updates are row operations over all right-hand sides
+        let mut y = vec![0.0; np * k];
+        for j in 0..k {
+            for i in 0..np {
+                y[i * k + j] = x[(i, j)];
+            }
+        }
+        let mut tmp = vec![0.0; k];
+        for (b, (a, perm)) in self.lu.iter().enumerate() {
+            let lo = self.starts[b];
+            let s = self.starts[b + 1] - lo;
+            let (e0, e1) = self.lower_ranges[b];
+            for &(r, c, v) in &self.lower[e0..e1] {
+                let (head, tail) = y.split_at_mut(r * k);
+                let src = &head[c * k..(c + 1) * k];
+                for (t, u) in tail[..k].iter_mut().zip(src) {
+                    *t -= v * u;
+                }
+            }
+            let blk = &mut y[lo * k..(lo + s) * k];
+            // row permutation
+            for (i, &p) in perm.iter().enumerate() {
+                if p != i {
+                    let (ri, rp) = (i * k, p * k);
+                    for j in 0..k {
+                        blk.swap(ri + j, rp + j);
+                    }
+                }
+            }
+            // forward (unit lower), then backward (upper)
+            for i in 0..s {
+                for l in 0..i {
+                    let f = a[i * s + l];
+                    if f != 0.0 {
+                        tmp.copy_from_slice(&blk[l * k..(l + 1) * k]);
+                        for (t, u) in blk[i * k..(i + 1) * k].iter_mut().zip(&tmp) {
+                            *t -= f * u;
+                        }
+                    }
+                }
+            }
+            for i in (0..s).rev() {
+                for l in i + 1..s {
+                    let f = a[i * s + l];
+                    if f != 0.0 {
+                        tmp.copy_from_slice(&blk[l * k..(l + 1) * k]);
+                        for (t, u) in blk[i * k..(i + 1) * k].iter_mut().zip(&tmp) {
+                            *t -= f * u;
+                        }
+                    }
+                }
+                let piv = a[i * s + i];
+                for t in &mut blk[i * k..(i + 1) * k] {
+                    *t /= piv;
+                }
+            }
+        }
+        if y.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        for j in 0..k {
+            for i in 0..np {
+                x[(i, j)] = y[i * k + j];
+            }
+        }
+        Some(())
+    }
+}
+
+/// In-place LU with partial pivoting of the row-major `s × s` matrix `a` (unit lower factor
+/// below the diagonal); returns the sequence of row swaps (`perm[i]`: the row swapped with
+/// `i` at step `i`), `None` if a pivot is zero or not finite.
+fn dense_lu(a: &mut [f64], s: usize) -> Option<Vec<usize>> {
+    let mut perm = Vec::with_capacity(s);
+    for i in 0..s {
+        let p = (i..s)
+            .max_by(|&x, &y| a[x * s + i].abs().total_cmp(&a[y * s + i].abs()))
+            .unwrap_or(i);
+        let piv = a[p * s + i];
+        if !(piv.is_finite() && piv != 0.0) {
+            return None;
+        }
+        if p != i {
+            for j in 0..s {
+                a.swap(i * s + j, p * s + j);
+            }
+        }
+        perm.push(p);
+        for r in i + 1..s {
+            let f = a[r * s + i] / piv;
+            a[r * s + i] = f;
+            if f != 0.0 {
+                for j in i + 1..s {
+                    a[r * s + j] -= f * a[i * s + j];
+                }
+            }
+        }
+    }
+    Some(perm)
 }
