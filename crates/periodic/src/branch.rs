@@ -391,7 +391,15 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
         self.lay.n() + 2 * self.mesh.intervals()
     }
 
-    /// Newton on `F(y) = 0` from `y`. Returns the iterations.
+    /// Newton on `F(y) = 0` from `y`. Returns the iterations and the final residual.
+    ///
+    /// Converged when the step is below [`Options::tol`] (relative) or when quadratic
+    /// convergence (`δ_{k+1} ≈ δ_k³/δ_{k−1}²`, with `δ_k ≤ δ_{k−1}/10`) puts the next step a
+    /// hundred times below it, and the residual at the new point is below it. The second case
+    /// saves the factorisation that would only confirm convergence; it is still counted in the
+    /// returned iterations (the step control sees the same counts either way), not in the
+    /// factorisation count `iterations`. The Jacobian at the final point is left in `triplets`
+    /// for [`Corrector::tangent`].
     fn newton(
         &mut self,
         y: &mut [f64],
@@ -403,6 +411,7 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
         let na = self.n_aug();
         let mut full = Vec::with_capacity(n);
         let mut step = vec![0.0; na];
+        let mut prev_step = f64::INFINITY;
         for it in 1..=self.max_newton {
             self.system(y, prow, pref, extra, true, &mut full)?;
             self.solver
@@ -422,11 +431,16 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
             }
             let ymax = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             let smax = step[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            if smax <= self.tol * (1.0 + ymax) {
-                self.system(y, prow, pref, extra, false, &mut full)?;
+            let tol = self.tol * (1.0 + ymax);
+            let next = smax * (smax / prev_step).powi(2);
+            let small = smax <= tol;
+            let quadratic = smax <= 0.1 * prev_step && next <= 0.01 * tol;
+            prev_step = smax;
+            if small || quadratic {
+                self.system(y, prow, pref, extra, true, &mut full)?;
                 let r = full.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                if r <= self.tol * (1.0 + ymax) {
-                    return Ok((it, r));
+                if r <= tol {
+                    return Ok((if small { it } else { it + 1 }, r));
                 }
             }
             if smax > 1e6 * (1.0 + ymax) {
@@ -438,13 +452,28 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
         })
     }
 
-    /// The unit tangent at the last factorised point, oriented along `prev` (rows: `F'` and
-    /// `⟨W prev, ·⟩ = 1`).
+    /// The unit tangent at the last point, oriented along `prev` (rows: `F'` and
+    /// `⟨W prev, ·⟩ = 1`). The factorisation may be of the Jacobian one Newton step before the
+    /// point (see [`Corrector::newton`]); two steps of iterative refinement against the
+    /// Jacobian at the point (`triplets`) make the tangent that of the point.
     fn tangent(&self, prev: &[f64]) -> Result<Vec<f64>, PeriodicError> {
         let n = self.lay.n();
-        let mut v = vec![0.0; self.n_aug()];
-        v[n - 1] = 1.0;
+        let na = self.n_aug();
+        let mut e = vec![0.0; na];
+        e[n - 1] = 1.0;
+        let mut v = e.clone();
         self.solver.solve_vec(&mut v);
+        let mut r = vec![0.0; na];
+        for _ in 0..2 {
+            r.copy_from_slice(&e);
+            for &(i, j, a) in &self.triplets {
+                r[i as usize] -= a * v[j as usize];
+            }
+            self.solver.solve_vec(&mut r);
+            for (x, d) in v.iter_mut().zip(&r) {
+                *x += d;
+            }
+        }
         v.truncate(n);
         if v.iter().any(|x| !x.is_finite()) {
             return Err(PeriodicError::Singular);
