@@ -82,8 +82,23 @@ impl SparseSolver {
         self.symbolic = None;
         self.n = n;
         self.keys = triplets.iter().map(|t| (t.0, t.1)).collect();
-        let mut order: Vec<usize> = (0..triplets.len()).collect();
-        order.sort_unstable_by_key(|&i| (triplets[i].1, triplets[i].0));
+        // triplet indices by column (counting sort), then by row within each column
+        let mut start = vec![0usize; n + 1];
+        for t in triplets {
+            start[t.1 as usize + 1] += 1;
+        }
+        for c in 0..n {
+            start[c + 1] += start[c];
+        }
+        let mut order = vec![0usize; triplets.len()];
+        let mut next = start.clone();
+        for (i, t) in triplets.iter().enumerate() {
+            order[next[t.1 as usize]] = i;
+            next[t.1 as usize] += 1;
+        }
+        for c in 0..n {
+            order[start[c]..start[c + 1]].sort_unstable_by_key(|&i| triplets[i].0);
+        }
         self.col_ptr = vec![0; n + 1];
         self.row_idx.clear();
         self.slot = vec![0; triplets.len()];
