@@ -19,12 +19,14 @@
 //!   [`continue_fold`], [`correct_fold`]) up to a generalized Hopf point, a cusp or the box.
 //!
 //! The Newton matrix is assembled exactly (one AD evaluation per collocation point) and
-//! factorised by faer's sparse LU; the two dense rows (phase and arclength conditions) enter
-//! as chains of partial sums over the intervals, so the LU's column ordering keeps the factor
-//! sparse. The fill that remains comes from the delay itself: a collocation row couples its
-//! interval to the interval `τ/T` of a period earlier, which gives the factor a band of that
-//! width. Measured (release, 2-core machine, LuGre at L = 80, m = 4, ε = 1e-4, multipliers
-//! at every point): 22–58 ms per branch point; see `crates/model/examples/periodic_branches.rs`.
+//! factorised by faer's supernodal sparse LU; the two dense rows (phase and arclength
+//! conditions) enter as chains of partial sums over the intervals, so the LU's column ordering
+//! keeps the factor sparse. The fill that remains comes from the delay itself: a collocation
+//! row couples its interval to the interval `τ/T` of a period earlier, which gives the factor
+//! a band of that width. The Floquet step needs no sparse LU (its matrix is block lower
+//! triangular over the intervals). Measured (release, 2-core machine at load ≈ 1, LuGre at
+//! L = 80, m = 4, ε = 1e-4, multipliers at every point): 6–11 ms per branch point; see
+//! `crates/model/examples/periodic_branches.rs` and `docs/perf/periodic.md`.
 //!
 //! The crate knows nothing of friction. A problem implements [`Problem`] (exact first
 //! derivatives), or [`GenericProblem`] once over a generic scalar and is wrapped in
