@@ -322,6 +322,63 @@ fn refined_fold_is_a_turning_point_with_multiplier_one() {
     );
 }
 
+/// kc1 = 9 (pure slip, so the exact law converges): two period doublings on the branch from
+/// the upper Hopf point. Each refined one has a multiplier at −1 to 1e-8 (the residual), the
+/// multipliers recomputed independently at the refined orbit put one at −1 to 1e-6, the branch
+/// points on either side have their multiplier nearest −1 on opposite sides of it (a
+/// crossing), and the locations agree with DDE-BIFTOOL's (ε = 1e-4, L = 80: 0.054689641 and
+/// 0.08953 ± 2e-5) to the 1e-3 the mesh allows.
+#[test]
+fn refined_period_doublings_have_a_multiplier_at_minus_one() {
+    let b = upper_branch(9.0, (0.045, 0.2), 40, 400);
+    let pds: Vec<_> = b
+        .branch
+        .special
+        .iter()
+        .filter(|s| s.kind == periodic::SpecialKind::PeriodDoubling)
+        .collect();
+    assert_eq!(pds.len(), 2, "{:?}", b.branch.special);
+    let prob = periodic::AutoDiffProblem(
+        model::periodic_orbit::LuGrePeriodic::new(paper(9.0), "vb", 0.0).unwrap(),
+    );
+    let near_minus_one = |o: &periodic::Orbit| -> f64 {
+        let f = periodic::floquet(&prob, o).unwrap();
+        f.closest_real(-1.0).expect("a real multiplier near -1")
+    };
+    let mut at = Vec::new();
+    for pd in &pds {
+        assert!(pd.refined, "{pd:?}");
+        assert!(pd.residual.abs() < 1e-8, "mu + 1 = {}", pd.residual);
+        let m = near_minus_one(pd.orbit.as_ref().unwrap());
+        assert!((m + 1.0).abs() < 1e-6, "recomputed multiplier {m}");
+        let (a, c) = (&b.branch.points[pd.after], &b.branch.points[pd.after + 1]);
+        let (ma, mc) = (near_minus_one(&a.orbit), near_minus_one(&c.orbit));
+        assert!(
+            (ma + 1.0) * (mc + 1.0) < 0.0,
+            "no crossing of -1 between {} ({ma}) and {} ({mc})",
+            a.orbit.param,
+            c.orbit.param
+        );
+        let (lo, hi) = (
+            a.orbit.param.min(c.orbit.param),
+            a.orbit.param.max(c.orbit.param),
+        );
+        assert!(
+            pd.param >= lo && pd.param <= hi,
+            "{} not in [{lo}, {hi}]",
+            pd.param
+        );
+        eprintln!(
+            "period doubling at vb = {:.9}, recomputed mu {m:.12}",
+            pd.param
+        );
+        at.push(pd.param);
+    }
+    at.sort_by(f64::total_cmp);
+    assert!((at[0] - 0.054689641).abs() < 1e-3, "{at:?}");
+    assert!((at[1] - 0.08953).abs() < 1e-3, "{at:?}");
+}
+
 #[test]
 fn bad_options_are_errors() {
     let p = paper(1.0);
