@@ -115,3 +115,37 @@ fn the_hysteresis_window_at_kc1_4_lies_between_the_hopf_and_fold_curves() {
         "the window is seen by the simulations: {window:?}"
     );
 }
+
+/// Above the generalized Hopf gain (kc1 = 9 at t1 = 0.75, supercritical) the branch from the
+/// upper Hopf point has no fold: one `no_fold` row that says so (exit 1, as for any non-ok
+/// row), and the Hopf curve is still written, supercritical at every sample.
+#[test]
+fn no_fold_above_the_generalized_hopf_gain_is_a_status_row_with_the_hopf_curve() {
+    let d = scratch("fold-curve-no-fold");
+    let cfg = write_config(
+        &d,
+        "c.toml",
+        "kind = \"fold_curve\"\n[params]\nt1 = 0.75\nkc1 = 9.0\n[fold_curve]\n\
+         range = [0.1, 0.6]\nintervals = 20\ncurve_range = [8.5, 9.5]\nhopf_samples = 3\n",
+    );
+    let out = d.join("out");
+    let o = stickslip(&["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let t = read(&out);
+    assert_eq!(t.rows.len(), 1);
+    let (st, msg) = (t.col("status"), t.col("message"));
+    assert_eq!(t.rows[0][st], "no_fold");
+    assert!(
+        t.rows[0][msg].contains("no fold of cycles"),
+        "{:?}",
+        t.rows[0]
+    );
+    let h = read(&out.join("hopf_points"));
+    assert_eq!(h.rows.len(), 3);
+    let c = h.col("criticality");
+    assert!(
+        h.rows.iter().all(|r| r[c] == "supercritical"),
+        "{:?}",
+        h.rows
+    );
+}
