@@ -496,3 +496,75 @@ fn continued_parameter_derivatives_match_differences() {
         }
     }
 }
+
+/// `mesh_tol`: on the kc1 = 1 branch (ε = 1e-4) from a coarse mesh of L = 16 the number of
+/// intervals is raised where the error estimate stays above the tolerance after
+/// equidistribution, up to `max_intervals`; the fold of cycles then moves towards the one of
+/// a fine fixed mesh (L = 80), and the error estimate of the last orbit is within the
+/// tolerance or the mesh is at its ceiling.
+#[test]
+fn mesh_tol_raises_the_intervals_and_the_fold_converges() {
+    let run = |intervals: usize, mesh_tol: f64| {
+        let opts = PeriodicOrbitOptions {
+            range: (0.15, 0.45),
+            start: Start::Upper,
+            smoothing: 1e-4,
+            numerics: periodic::Options {
+                intervals,
+                max_points: 400,
+                multipliers: false,
+                mesh_tol,
+                max_intervals: 64,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let mut b = periodic_orbit_branches(&paper(1.0), &opts).unwrap();
+        b.remove(0)
+    };
+    let fold = |b: &LuGreBranch| {
+        b.branch
+            .special
+            .iter()
+            .find(|s| s.kind == periodic::SpecialKind::Fold)
+            .map(|s| s.param)
+            .expect("a fold")
+    };
+    let fine = run(80, 0.0);
+    let coarse = run(16, 0.0);
+    let raised = run(16, 1e-7);
+    let ls: Vec<usize> = raised
+        .branch
+        .points
+        .iter()
+        .map(|p| p.orbit.mesh.intervals())
+        .collect();
+    let (f80, f16, fr) = (fold(&fine), fold(&coarse), fold(&raised));
+    let last = &raised.branch.points.last().unwrap().orbit;
+    let est = last.mesh.error_estimate(&last.profile, 3);
+    eprintln!(
+        "fold: L = 80 {f80:.10}, L = 16 {f16:.10} ({:.1e}), raised {fr:.10} ({:.1e}); \
+         intervals {} -> {}, {} raises; last error estimate {est:.2e}",
+        f16 - f80,
+        fr - f80,
+        ls[0],
+        ls[ls.len() - 1],
+        raised.branch.stats.mesh_refinements
+    );
+    assert!(raised.branch.stats.mesh_refinements > 0);
+    assert!(ls.windows(2).all(|w| w[1] >= w[0]), "L never falls: {ls:?}");
+    assert!(*ls.last().unwrap() > 16 && *ls.last().unwrap() <= 64);
+    assert!(est <= 1e-7 || *ls.last().unwrap() == 64, "{est}");
+    assert!(
+        (fr - f80).abs() < 0.5 * (f16 - f80).abs(),
+        "{fr} {f16} {f80}"
+    );
+    // without mesh_tol the mesh keeps its intervals
+    assert!(
+        coarse
+            .branch
+            .points
+            .iter()
+            .all(|p| p.orbit.mesh.intervals() == 16)
+    );
+}

@@ -60,7 +60,8 @@ impl Orbit {
     }
 
     pub(crate) fn with(&self, y: &[f64]) -> Self {
-        let n = self.profile.len();
+        // from the mesh, not the profile: the template's mesh may have gained intervals
+        let n = self.mesh.nodes() * self.dim;
         Self {
             mesh: self.mesh.clone(),
             profile: y[..n].to_vec(),
@@ -185,6 +186,8 @@ pub struct Stats {
     pub refinement_corrections: usize,
     /// Mesh adaptations (equidistributions).
     pub mesh_adaptations: usize,
+    /// Raises of the number of intervals ([`Options::mesh_tol`]).
+    pub mesh_refinements: usize,
 }
 
 /// A computed branch.
@@ -276,6 +279,19 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
     }
 
     pub fn set_mesh(&mut self, mesh: Mesh) {
+        self.mesh = mesh;
+    }
+
+    /// A mesh of another number of intervals: the layout, the residual and the weights of the
+    /// inner product follow (the solver sees the new pattern at its next factorisation).
+    pub fn set_layout(&mut self, mesh: Mesh) {
+        let d = self.prob.dim();
+        self.lay = Layout::new(&mesh, d);
+        let nodes = mesh.nodes() as f64;
+        self.w = vec![1.0 / nodes; self.lay.n_profile];
+        self.w.push(1.0);
+        self.w.push(1.0);
+        self.res = vec![0.0; self.lay.n_profile];
         self.mesh = mesh;
     }
 
@@ -594,6 +610,16 @@ pub(crate) fn check_options(opts: &Options) -> Result<(), PeriodicError> {
     if !(opts.special_tol.is_finite() && opts.special_tol > 0.0) {
         return bad("special_tol", opts.special_tol, "finite and > 0");
     }
+    if !(opts.mesh_tol.is_finite() && opts.mesh_tol >= 0.0 && opts.mesh_tol < 1.0) {
+        return bad("mesh_tol", opts.mesh_tol, "in [0, 1)");
+    }
+    if opts.mesh_tol > 0.0 && opts.max_intervals != 0 && opts.max_intervals < opts.intervals {
+        return bad(
+            "max_intervals",
+            opts.max_intervals as f64,
+            "0 (four times intervals) or >= intervals",
+        );
+    }
     Ok(())
 }
 
@@ -791,8 +817,8 @@ fn run<P: Problem + ?Sized>(
     it_first: usize,
     opts: &Options,
 ) -> Result<Branch, PeriodicError> {
-    let n = y_first.len();
-    let ip = n - 1;
+    // the continued parameter is the last unknown (the vectors' length changes with `L`)
+    let par = |v: &[f64]| v[v.len() - 1];
     let mut stats = Stats::default();
     let mut points: Vec<BranchPoint> = Vec::new();
     let mut special: Vec<SpecialPoint> = Vec::new();
@@ -808,7 +834,7 @@ fn run<P: Problem + ?Sized>(
     let fl = opts.multipliers.then(|| c.floquet(&y_first)).flatten();
     points.push(BranchPoint {
         orbit: first_orbit,
-        tangent_param: t_first[ip],
+        tangent_param: par(&t_first),
         newton_iterations: it_first,
         floquet: fl,
         special: None,
@@ -856,7 +882,7 @@ fn run<P: Problem + ?Sized>(
             h *= 0.5;
             continue;
         }
-        let p = yn[ip];
+        let p = par(&yn);
         if p < opts.range.0 || p > opts.range.1 {
             break EndReason::LeftRange { param: p };
         }
@@ -867,7 +893,7 @@ fn run<P: Problem + ?Sized>(
         let idx = points.len() - 1;
         // fold: sign change of the parameter component of the tangent
         if let Some(prev) = prev {
-            if prev.tangent_param * tn[ip] < 0.0 {
+            if prev.tangent_param * par(&tn) < 0.0 {
                 kind = Some(SpecialKind::Fold);
             } else if let (Some(fa), Some(fb)) = (&prev.floquet, &fl) {
                 let count = |f: &Floquet, pred: &dyn Fn(Complex64) -> bool| {
@@ -902,7 +928,7 @@ fn run<P: Problem + ?Sized>(
         let prev_size = points.last().map(|p| p.orbit.size()).unwrap_or(size);
         points.push(BranchPoint {
             orbit,
-            tangent_param: tn[ip],
+            tangent_param: par(&tn),
             newton_iterations: it,
             floquet: fl,
             special: kind,
@@ -922,7 +948,8 @@ fn run<P: Problem + ?Sized>(
         }
         if points.len() > 3 && size < hopf_amp && size < prev_size {
             // amplitude² is linear in the parameter near a Hopf point: extrapolate to zero
-            let (pa, pb) = (states[states.len() - 2][ip], p);
+            let pa = states[states.len() - 2].last().copied().unwrap_or(p);
+            let pb = p;
             let (a2, b2) = (prev_size * prev_size, size * size);
             let ph = if (a2 - b2).abs() > 0.0 {
                 pb - b2 * (pb - pa) / (b2 - a2)
@@ -966,7 +993,8 @@ pub(crate) fn next_step(h: f64, it: usize, angle: f64, opts: &Options) -> f64 {
 }
 
 /// Equidistribute the mesh for the last point when its error indicators are uneven
-/// (largest over mean above [`Options::adapt_threshold`]); the last point and its tangent are
+/// (largest over mean above [`Options::adapt_threshold`]), and raise `L` when the error
+/// estimate stays above [`Options::mesh_tol`]; the last point and its tangent are
 /// interpolated onto the new mesh.
 fn adapt<P: Problem + ?Sized>(
     c: &mut Corrector<'_, P>,
@@ -979,12 +1007,59 @@ fn adapt<P: Problem + ?Sized>(
     let (Some(y), Some(t)) = (states.last_mut(), tangents.last_mut()) else {
         return;
     };
-    let Some(new) = remesh(c, opts, &mut [y, t]) else {
-        return;
+    let mut changed = None;
+    if let Some(new) = remesh(c, opts, &mut [&mut *y, &mut *t]) {
+        changed = Some(new);
+        stats.mesh_adaptations += 1;
+    }
+    if let Some(new) = raise_intervals(c, opts, &mut [y, &mut *t]) {
+        changed = Some(new);
+        stats.mesh_refinements += 1;
+    }
+    if let Some(new) = changed {
+        c.normalise(t);
+        template.mesh = new;
+    }
+}
+
+/// When [`Options::mesh_tol`] > 0 and the error estimate of the profile of `vectors[0]` on
+/// the (equidistributed) mesh exceeds it, a mesh of more intervals (by the factor the error's
+/// order `m + 1` asks for, ×1.1, within [1.25, 2], up to [`Options::max_intervals`]) that
+/// equidistributes the same monitor; every vector's profile is interpolated onto it (their
+/// length changes) and the corrector takes the new layout. Returns the new mesh.
+fn raise_intervals<P: Problem + ?Sized>(
+    c: &mut Corrector<'_, P>,
+    opts: &Options,
+    vectors: &mut [&mut Vec<f64>],
+) -> Option<Mesh> {
+    if opts.mesh_tol <= 0.0 || !opts.adapt {
+        return None;
+    }
+    let max_l = if opts.max_intervals == 0 {
+        4 * opts.intervals
+    } else {
+        opts.max_intervals
     };
-    c.normalise(t);
-    template.mesh = new;
-    stats.mesh_adaptations += 1;
+    let np = c.lay.n_profile;
+    let d = c.lay.d;
+    let l = c.mesh.intervals();
+    let est = c.mesh.error_estimate(&vectors.first()?[..np], d);
+    if est.is_nan() || est <= opts.mesh_tol || l >= max_l {
+        return None;
+    }
+    let order = c.mesh.degree() as f64 + 1.0;
+    let factor = ((est / opts.mesh_tol).powf(1.0 / order) * 1.1).clamp(1.25, 2.0);
+    let new_l = ((l as f64 * factor).ceil() as usize).min(max_l);
+    let new = c
+        .mesh
+        .adapted_to(&vectors[0][..np], d, opts.max_interval_ratio, new_l);
+    for v in vectors.iter_mut() {
+        let mut nv = c.mesh.interpolate_onto(&v[..np], d, &new);
+        nv.extend_from_slice(&v[np..]);
+        **v = nv;
+    }
+    c.set_layout(new.clone());
+    Some(new)
 }
 
 /// When the error indicators of the profile of `vectors[0]` are uneven (largest over mean

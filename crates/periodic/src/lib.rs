@@ -123,6 +123,13 @@ pub struct Options {
     pub adapt_threshold: f64,
     /// Largest ratio of neighbouring interval lengths of an adapted mesh (default 4).
     pub max_interval_ratio: f64,
+    /// Raise `L` along a branch while the estimated relative interpolation error of the
+    /// profile ([`Mesh::error_estimate`]) exceeds this after equidistribution (default 0: keep
+    /// `L`). Needs `adapt`.
+    pub mesh_tol: f64,
+    /// The largest `L` that `mesh_tol` may raise the mesh to (default 0: four times
+    /// `intervals`).
+    pub max_intervals: usize,
 }
 
 impl Default for Options {
@@ -144,6 +151,8 @@ impl Default for Options {
             adapt: true,
             adapt_threshold: 2.0,
             max_interval_ratio: 4.0,
+            mesh_tol: 0.0,
+            max_intervals: 0,
         }
     }
 }

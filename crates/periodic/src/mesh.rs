@@ -169,6 +169,18 @@ impl Mesh {
     /// each component divided by its range, so thin layers of small components count), with a
     /// floor of 1 % of the mean so smooth stretches keep some intervals.
     fn monitor(&self, u: &[f64], d: usize) -> Vec<f64> {
+        let theta = self.monitor_raw(u, d);
+        let mean = theta
+            .iter()
+            .enumerate()
+            .map(|(i, r)| r * self.h(i))
+            .sum::<f64>();
+        let floor = 0.01 * mean.max(1e-300);
+        theta.iter().map(|r| r.max(floor)).collect()
+    }
+
+    /// `ρ_i` of [`Mesh::monitor`] without the floor.
+    fn monitor_raw(&self, u: &[f64], d: usize) -> Vec<f64> {
         let m = self.basis.m;
         let l = self.intervals();
         let fact: f64 = (1..=m).map(|k| k as f64).product();
@@ -206,14 +218,34 @@ impl Mesh {
             }
             theta[i] = t.powf(1.0 / (m as f64 + 1.0));
         }
-        let mean = theta
+        theta
+    }
+
+    /// An estimate of the largest relative interpolation error of the profile `u`: over the
+    /// intervals, `W (h_i ρ_i)^(m+1) / (m+1)!` — the interpolation error
+    /// `h^(m+1) |u^(m+1)| |ω(θ)| / (m+1)!` of degree `m` on equidistant nodes, with
+    /// `W = max |ω(θ)|`, `ω(θ) = Π_j (θ − j/m)` on `[0, 1]`, and the monitor's estimate of the
+    /// `(m+1)`-th derivative, each component scaled by its range. It falls like `L^-(m+1)`
+    /// on a fixed profile.
+    pub fn error_estimate(&self, u: &[f64], d: usize) -> f64 {
+        let m = self.basis.m;
+        let fact: f64 = (1..=m + 1).map(|k| k as f64).product();
+        let w = (0..=1000)
+            .map(|k| {
+                let th = k as f64 / 1000.0;
+                self.basis
+                    .nodes
+                    .iter()
+                    .map(|x| th - x)
+                    .product::<f64>()
+                    .abs()
+            })
+            .fold(0.0, f64::max);
+        self.monitor_raw(u, d)
             .iter()
-            .zip(&self.t[..l])
             .enumerate()
-            .map(|(i, (r, _))| r * self.h(i))
-            .sum::<f64>();
-        let floor = 0.01 * mean.max(1e-300);
-        theta.iter().map(|r| r.max(floor)).collect()
+            .map(|(i, r)| w * (r * self.h(i)).powi(m as i32 + 1) / fact)
+            .fold(0.0, f64::max)
     }
 
     /// Ratio of the largest to the mean local error indicator `h_i ρ_i` (1 = equidistributed).
@@ -227,7 +259,13 @@ impl Mesh {
     /// A mesh with the same number of intervals that equidistributes the monitor of `u`,
     /// with neighbouring interval lengths within a factor `max_ratio` (≥ 1.1).
     pub fn adapted(&self, u: &[f64], d: usize, max_ratio: f64) -> Mesh {
+        self.adapted_to(u, d, max_ratio, self.intervals())
+    }
+
+    /// [`Mesh::adapted`] onto `intervals` intervals (≥ 2) instead of this mesh's number.
+    pub fn adapted_to(&self, u: &[f64], d: usize, max_ratio: f64, intervals: usize) -> Mesh {
         let l = self.intervals();
+        let n_new = intervals.max(2);
         let mut rho = self.monitor(u, d);
         // bound the ratio of neighbouring densities (periodic sweeps)
         let r = max_ratio.max(1.1);
@@ -249,11 +287,11 @@ impl Mesh {
             cum[i + 1] = cum[i] + rho[i] * self.h(i);
         }
         let total = cum[l];
-        let mut t = Vec::with_capacity(l + 1);
+        let mut t = Vec::with_capacity(n_new + 1);
         t.push(0.0);
         let mut i = 0;
-        for k in 1..l {
-            let target = total * k as f64 / l as f64;
+        for k in 1..n_new {
+            let target = total * k as f64 / n_new as f64;
             while i < l - 1 && cum[i + 1] < target {
                 i += 1;
             }
@@ -456,6 +494,61 @@ mod tests {
                     "m {m} th {th}: {d2p} vs {want2}"
                 );
             }
+        }
+    }
+
+    /// The error estimate against the true interpolation error of a smooth periodic profile
+    /// with a steep but resolved pulse: both fall like `L^-(m+1)`, the estimate within a
+    /// factor 10 of the truth; `adapted_to` gives the asked number of intervals, from 0 to 1.
+    #[test]
+    fn error_estimate_tracks_the_interpolation_error() {
+        let f = |s: f64| {
+            (2.0 * std::f64::consts::PI * s).sin() + 0.5 * (-((s - 0.4) / 0.05).powi(2)).exp()
+        };
+        let sample = |mesh: &Mesh| {
+            (0..mesh.nodes())
+                .map(|g| f(mesh.node_time(g)))
+                .collect::<Vec<_>>()
+        };
+        let true_error = |mesh: &Mesh, u: &[f64]| {
+            let mut out = [0.0];
+            (0..4000)
+                .map(|k| {
+                    let s = (k as f64 + 0.5) / 4000.0;
+                    mesh.eval(u, 1, s, &mut out);
+                    (out[0] - f(s)).abs()
+                })
+                .fold(0.0, f64::max)
+                / 1.5 // the profile's range, as the estimate scales by it
+        };
+        let m = 4;
+        let mut prev: Option<(f64, f64)> = None;
+        for l in [40, 80, 160] {
+            let mesh = Mesh::uniform(l, m);
+            let u = sample(&mesh);
+            let (est, err) = (mesh.error_estimate(&u, 1), true_error(&mesh, &u));
+            assert!(
+                est > 0.1 * err && est < 10.0 * err,
+                "L {l}: estimate {est:e}, error {err:e}"
+            );
+            if let Some((pe, pr)) = prev {
+                // doubling L: both fall by about 2^(m+1) = 32
+                assert!(
+                    pe / est > 16.0 && pe / est < 64.0,
+                    "estimate ratio {}",
+                    pe / est
+                );
+                assert!(
+                    pr / err > 16.0 && pr / err < 64.0,
+                    "error ratio {}",
+                    pr / err
+                );
+            }
+            prev = Some((est, err));
+            let finer = mesh.adapted_to(&u, 1, 4.0, 2 * l);
+            assert_eq!(finer.intervals(), 2 * l);
+            assert_eq!((finer.points()[0], finer.points()[2 * l]), (0.0, 1.0));
+            assert!(finer.points().windows(2).all(|w| w[1] > w[0]));
         }
     }
 }

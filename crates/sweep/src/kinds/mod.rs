@@ -134,6 +134,8 @@ macro_rules! kinds {
         )*
 
         /// The validated work of a sweep: which kind, with its settings.
+        // one per run, cloned once for the workers: the size of the largest settings is no cost
+        #[allow(clippy::large_enum_variant)]
         #[derive(Clone, Debug, PartialEq)]
         pub enum Task {
             $(

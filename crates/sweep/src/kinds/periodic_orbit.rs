@@ -49,6 +49,8 @@ pub struct RawPeriodicOrbit {
     pub(crate) max_angle: Option<Spanned<f64>>,
     pub(crate) adapt: Option<Spanned<bool>>,
     pub(crate) max_interval_ratio: Option<Spanned<f64>>,
+    pub(crate) mesh_tol: Option<Spanned<f64>>,
+    pub(crate) max_intervals: Option<Spanned<i64>>,
     pub(crate) start_amplitude: Option<Spanned<f64>>,
     pub(crate) search_points: Option<Spanned<i64>>,
     pub(crate) profile_samples: Option<Spanned<i64>>,
@@ -279,6 +281,8 @@ pub(crate) fn describe_options(
         kv("max_angle", n.max_angle),
         kv("adapt", n.adapt),
         kv("max_interval_ratio", n.max_interval_ratio),
+        kv("mesh_tol", n.mesh_tol),
+        kv("max_intervals", n.max_intervals),
         kv("start_amplitude", o.start_amplitude),
         kv("search_points", o.search_points),
     ]
@@ -509,6 +513,8 @@ pub(crate) fn from_raw(
         max_angle: f(&r.max_angle, dn.max_angle),
         adapt: r.adapt.as_ref().map_or(dn.adapt, |s| *s.get_ref()),
         max_interval_ratio: f(&r.max_interval_ratio, dn.max_interval_ratio),
+        mesh_tol: f(&r.mesh_tol, dn.mesh_tol),
+        max_intervals: cx.int(&r.max_intervals, &key("max_intervals"), 0, 0, 100_000)? as usize,
         ..dn.clone()
     };
     let options = PeriodicOrbitOptions {
@@ -558,6 +564,8 @@ pub(crate) fn from_raw(
                 "max_interval_ratio",
                 &r.max_interval_ratio.as_ref().map(|s| s.span()),
             ),
+            "mesh_tol" => ("mesh_tol", &r.mesh_tol.as_ref().map(|s| s.span())),
+            "max_intervals" => ("max_intervals", &r.max_intervals.as_ref().map(|s| s.span())),
             other => (other, &None),
         };
         let message = match name {
@@ -617,7 +625,8 @@ mod tests {
     fn keys_reach_the_model_options() {
         let s = settings(
             "param = \"kc1\"\nrange = [0.5, 12]\nstart = \"all\"\nsmoothing = 0\nintervals = 40\n\
-             degree = 5\nmax_points = 30\nstep_max = 0.2\nprofile_samples = 50\nadapt = false\n",
+             degree = 5\nmax_points = 30\nstep_max = 0.2\nprofile_samples = 50\nadapt = false\n\
+             mesh_tol = 1e-6\nmax_intervals = 120\n",
         );
         assert_eq!(s.param, Param::Kc1);
         assert_eq!(s.options.param, "kc1");
@@ -628,6 +637,7 @@ mod tests {
         assert_eq!((n.intervals, n.degree, n.max_points), (40, 5, 30));
         assert_eq!(n.step_max, 0.2);
         assert!(!n.adapt);
+        assert_eq!((n.mesh_tol, n.max_intervals), (1e-6, 120));
         assert_eq!(s.profile_samples, Some(50));
         assert_eq!(s.side_tables().len(), 2);
     }
@@ -637,6 +647,12 @@ mod tests {
     fn bad_options_name_the_key_and_the_range() {
         for (section, key, needle) in [
             ("degree = 0", "periodic_orbit.degree", "[1, 12]"),
+            ("mesh_tol = 2.0", "periodic_orbit.mesh_tol", "[0, 1)"),
+            (
+                "mesh_tol = 1e-6\nintervals = 80\nmax_intervals = 40",
+                "periodic_orbit.max_intervals",
+                ">= intervals",
+            ),
             ("intervals = 1", "periodic_orbit.intervals", "[2, 10000]"),
             ("smoothing = -1e-4", "periodic_orbit.smoothing", ">= 0"),
             ("range = [0.5, 0.1]", "periodic_orbit.range", "low < high"),
