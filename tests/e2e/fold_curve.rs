@@ -48,8 +48,9 @@ fn the_hysteresis_window_at_kc1_4_lies_between_the_hopf_and_fold_curves() {
                 .then(|| v0 + (v1 - v0) * (4.0 - k0) / (k1 - k0))
         })
         .expect("the curve passes kc1 = 4");
-    // the one-parameter fold at kc1 = 4 (docs/reproduction.md, L = 80): 0.1857089
-    assert!((fold - 0.1857089).abs() < 2e-4, "fold at kc1 = 4: {fold}");
+    // the one-parameter fold at kc1 = 4 (docs/reproduction.md, L = 80): 0.1857089; the curve
+    // (L = 40) interpolated linearly between its points 0.05 apart in kc1: measured 3e-6 off
+    assert!((fold - 0.1857089).abs() < 2e-5, "fold at kc1 = 4: {fold}");
     let h = read(&dir.join("hopf_points"));
     let (hk, hv, hs) = (h.col("kc1"), h.col("vb"), h.col("hopf"));
     let hopf = h

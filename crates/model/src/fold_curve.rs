@@ -429,6 +429,7 @@ fn generalized_hopf(
     let mut x0 = p2;
     let mut f0 = nf.l1;
     let mut x1 = (p2 + 1e-3 * (1.0 + p2.abs())).clamp(r_lo, r_hi);
+    let mut converged = false;
     for _ in 0..30 {
         let (h1, hp1, nf1) = match hopf_near(problem, opts, h.param, x1) {
             Ok(x) => x,
@@ -439,12 +440,23 @@ fn generalized_hopf(
         };
         (h, hp, nf) = (h1, hp1, nf1);
         let f1 = nf.l1;
-        let tol = 1e-12 * (1.0 + x1.abs());
-        if f1 == 0.0 || f1 == f0 || (x1 - x0).abs() <= tol {
+        if f1 == 0.0 || (x1 - x0).abs() <= 1e-12 * (1.0 + x1.abs()) {
+            converged = true;
+            break;
+        }
+        if f1 == f0 {
             break;
         }
         let x2 = (x1 - f1 * (x1 - x0) / (f1 - f0)).clamp(r_lo, r_hi);
         (x0, f0, x1) = (x1, f1, x2);
+    }
+    if !converged {
+        // the point stays the curve's extrapolated end
+        gh.status = format!(
+            "the root of l1 along the Hopf curve did not converge from {} = {p2} (last l1 {:e})",
+            opts.curve_param, nf.l1
+        );
+        return gh;
     }
     gh.p2 = x1;
     gh.p1 = h.param;

@@ -555,8 +555,9 @@ fn mesh_tol_raises_the_intervals_and_the_fold_converges() {
     assert!(ls.windows(2).all(|w| w[1] >= w[0]), "L never falls: {ls:?}");
     assert!(*ls.last().unwrap() > 16 && *ls.last().unwrap() <= 64);
     assert!(est <= 1e-7 || *ls.last().unwrap() == 64, "{est}");
+    // measured: 1.4e-10 against 1.3e-6 on the fixed coarse mesh
     assert!(
-        (fr - f80).abs() < 0.5 * (f16 - f80).abs(),
+        (fr - f80).abs() < 1e-3 * (f16 - f80).abs(),
         "{fr} {f16} {f80}"
     );
     // without mesh_tol the mesh keeps its intervals
