@@ -19,14 +19,20 @@ use arrow::datatypes::{DataType, SchemaRef};
 use parquet::arrow::ArrowWriter;
 use parquet::arrow::ProjectionMask;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-use parquet::basic::{Compression, ZstdLevel};
+use parquet::basic::{Compression, Encoding, ZstdLevel};
 use parquet::file::metadata::KeyValue;
-use parquet::file::properties::WriterProperties;
+use parquet::file::properties::{EnabledStatistics, WriterProperties};
 use parquet::file::reader::{FileReader, SerializedFileReader};
 use parquet::schema::types::ColumnPath;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::path::{Path, PathBuf};
+
+/// Rows buffered column-wise before they are handed to the Parquet encoder (a multiple of the
+/// encoder's 1024-row mini-batches). The encoder keeps building the same row groups of
+/// `row_group_rows`; handing it rows as they come spreads the encoding and compression over
+/// the run instead of leaving a whole row group to encode, alone, after the last job.
+const ENCODE_ROWS: usize = 8192;
 
 /// Metadata keys of every part file.
 pub mod keys {
@@ -321,8 +327,22 @@ fn open_writer(
     // dictionary only costs hashing before it is abandoned (15 % of the CPU time of a
     // 20 000-sample simulate job, and 24 % larger files; docs/perf/integrator.md)
     for f in schema.fields() {
+        let col = ColumnPath::from(f.name().as_str());
         if f.data_type() == &DataType::Float64 {
-            props = props.set_column_dictionary_enabled(ColumnPath::from(f.name().as_str()), false);
+            props = props.set_column_dictionary_enabled(col.clone(), false);
+        }
+        // job_id ascends: delta encoding stores it in a few bits per row whether the ids
+        // repeat (many rows per job) or not, where a dictionary hashed every row (the
+        // largest single cost of the writer on one-row jobs)
+        if f.name() == "job_id" {
+            props = props
+                .set_column_dictionary_enabled(col.clone(), false)
+                .set_column_encoding(col.clone(), Encoding::DELTA_BINARY_PACKED);
+        }
+        // free-text columns without min/max statistics: nobody prunes row groups by the
+        // lexical range of a message, and comparing every string cost 8 % of the writer
+        if f.name() == "message" {
+            props = props.set_column_statistics_enabled(col, EnabledStatistics::None);
         }
     }
     let props = props.build();
@@ -481,7 +501,7 @@ impl PartWriter {
                     message,
                 })?;
             part.rows += rows.len() as u64;
-            if part.batch.len() >= rg {
+            if part.batch.len() >= rg.min(ENCODE_ROWS) {
                 write(&mut part.file, part.batch.finish())?;
             }
         }
