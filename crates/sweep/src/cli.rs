@@ -50,7 +50,8 @@ pub enum Command {
         /// DIR/<stem>/].
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
-        /// Worker threads [default: all cores, or RAYON_NUM_THREADS].
+        /// Threads that run jobs (for kinds of cheap jobs the writer is one of them, so N threads
+        /// keep N cores busy) [default: all cores, or RAYON_NUM_THREADS].
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
         threads: Option<u32>,
         /// Run only shard I of N (0-based), a contiguous slice of the job ids [default: from

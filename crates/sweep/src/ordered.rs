@@ -11,6 +11,11 @@
 //! consumer wakes once per chunk, not once per job (with ~20 µs jobs the per-message wake-ups
 //! cost the consumer thread as much as the Parquet encoding).
 //!
+//! With [`Options::consumer_computes`] (for kinds whose jobs take micro- to milliseconds) the
+//! consumer is one of the `threads`: it runs chunks itself whenever no output is ready to
+//! write, beside `threads − 1` workers. A run then keeps exactly `threads` cores busy — the
+//! writer does not take a core's share from the workers — and one thread is a sequential run.
+//!
 //! A stop request (a signal) ends the hand-out of new positions. The consumer then keeps
 //! receiving the outputs of the jobs already started, for at most `grace`, and returns how far
 //! it got: every output it was given is a contiguous prefix of the positions.
@@ -33,6 +38,9 @@ pub struct Options {
     pub lookahead: usize,
     /// After a stop request, how long the consumer waits for jobs already started.
     pub grace: Duration,
+    /// The consumer runs chunks too when it has nothing to write (`threads − 1` workers
+    /// beside it). For cheap jobs only: the consumer writes nothing while it runs a chunk.
+    pub consumer_computes: bool,
 }
 
 /// How an ordered run ended.
@@ -118,17 +126,20 @@ impl Positions {
 struct Shared<T> {
     /// (next position to hand out, positions delivered to the consumer).
     state: Mutex<(u64, u64)>,
-    /// Chunks the consumer is done with: the workers drop them, so that freeing the outputs'
-    /// allocations (made on the workers' threads) does not cost the consumer's thread.
-    delivered_chunks: Mutex<Vec<Vec<T>>>,
+    /// Chunks the consumer is done with, per worker: each worker drops its own, so that every
+    /// output is freed on the thread that allocated it (a free into another thread's malloc
+    /// arena contends for that arena's lock: with ~10 µs jobs that cost a quarter of the CPU
+    /// time of a two-thread run).
+    delivered_chunks: Vec<Mutex<Vec<Vec<T>>>>,
     moved: Condvar,
     /// Set when the consumer gives up (error, stop, or done): workers take nothing more.
     quit: AtomicBool,
 }
 
 enum Message<T> {
-    /// The outputs of the chunk starting at this position, in position order.
-    Done(u64, Vec<T>),
+    /// The outputs of the chunk starting at this position, in position order, and the worker
+    /// that computed them (`None`: the consumer).
+    Done(u64, Vec<T>, Option<usize>),
     Panicked(u64),
 }
 
@@ -156,16 +167,21 @@ where
     let threads = opts.threads.max(1);
     let chunk = opts.chunk.max(1) as u64;
     let lookahead = (opts.lookahead as u64).max(chunk);
+    let workers = if opts.consumer_computes {
+        threads - 1
+    } else {
+        threads
+    };
     let shared = Arc::new(Shared {
         state: Mutex::new((0, 0)),
-        delivered_chunks: Mutex::new(Vec::new()),
+        delivered_chunks: (0..workers).map(|_| Mutex::new(Vec::new())).collect(),
         moved: Condvar::new(),
         quit: AtomicBool::new(false),
     });
     let positions = Arc::new(jobs.clone());
     let (tx, rx) = channel::<Message<T>>();
-    let mut handles = Vec::with_capacity(threads);
-    for index in 0..threads {
+    let mut handles = Vec::with_capacity(workers);
+    for index in 0..workers {
         let (sh, positions, compute, stop, tx) = (
             shared.clone(),
             positions.clone(),
@@ -175,7 +191,11 @@ where
         );
         let spawned = std::thread::Builder::new()
             .name(format!("stickslip-worker-{index}"))
-            .spawn(move || worker(&sh, &positions, &*compute, &stop, &tx, chunk, lookahead));
+            .spawn(move || {
+                worker(
+                    index, &sh, &positions, &*compute, &stop, &tx, chunk, lookahead,
+                )
+            });
         match spawned {
             Ok(h) => handles.push(h),
             Err(source) => {
@@ -185,12 +205,64 @@ where
         }
     }
     drop(tx);
-    let result = consume(jobs, opts.grace, stop, &shared, &rx, sink);
+    let own = opts.consumer_computes.then_some(OwnChunks {
+        compute: &*compute,
+        chunk,
+        lookahead,
+    });
+    let result = consume(jobs, opts.grace, stop, &shared, &rx, own, sink);
     give_up(&shared);
     if matches!(result, Ok(Outcome::Complete)) {
         join_all(handles);
     }
     result
+}
+
+/// What the consumer needs to run chunks itself.
+struct OwnChunks<'a, T> {
+    compute: &'a (dyn Fn(u64) -> T + Send + Sync),
+    chunk: u64,
+    lookahead: u64,
+}
+
+/// The next chunk's first position, if one is left and within the lookahead (never waits).
+fn try_take<T>(
+    shared: &Shared<T>,
+    stop: &AtomicBool,
+    total: u64,
+    chunk: u64,
+    lookahead: u64,
+) -> Option<u64> {
+    let mut st = shared.state.lock().ok()?;
+    let (next, delivered) = *st;
+    if next >= total
+        || next >= delivered + lookahead
+        || shared.quit.load(Ordering::SeqCst)
+        || stop.load(Ordering::SeqCst)
+    {
+        return None;
+    }
+    st.0 = (next + chunk).min(total);
+    Some(next)
+}
+
+/// Run the jobs of the chunk at `start`: the outputs, or the id of the job that panicked.
+fn run_chunk<T>(
+    positions: &Positions,
+    compute: &(dyn Fn(u64) -> T + Send + Sync),
+    start: u64,
+    chunk: u64,
+) -> Result<Vec<T>, u64> {
+    let end = (start + chunk).min(positions.len());
+    let mut outs = Vec::with_capacity((end - start) as usize);
+    for pos in start..end {
+        let id = positions.id(pos);
+        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| compute(id))) {
+            Ok(v) => outs.push(v),
+            Err(_) => return Err(id),
+        }
+    }
+    Ok(outs)
 }
 
 fn give_up<T>(shared: &Shared<T>) {
@@ -204,7 +276,9 @@ fn join_all(handles: Vec<JoinHandle<()>>) {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn worker<T>(
+    index: usize,
     shared: &Shared<T>,
     positions: &Positions,
     compute: &(dyn Fn(u64) -> T + Send + Sync),
@@ -215,8 +289,7 @@ fn worker<T>(
 ) {
     let total = positions.len();
     loop {
-        let done = shared
-            .delivered_chunks
+        let done = shared.delivered_chunks[index]
             .lock()
             .map(|mut d| std::mem::take(&mut *d));
         drop(done);
@@ -244,19 +317,14 @@ fn worker<T>(
             }
         };
         // one message per chunk: the consumer wakes once per chunk, not once per job
-        let end = (start + chunk).min(total);
-        let mut outs = Vec::with_capacity((end - start) as usize);
-        for pos in start..end {
-            let id = positions.id(pos);
-            match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| compute(id))) {
-                Ok(v) => outs.push(v),
-                Err(_) => {
-                    let _ = tx.send(Message::Panicked(id));
-                    return;
-                }
+        let outs = match run_chunk(positions, compute, start, chunk) {
+            Ok(outs) => outs,
+            Err(id) => {
+                let _ = tx.send(Message::Panicked(id));
+                return;
             }
-        }
-        if tx.send(Message::Done(start, outs)).is_err() {
+        };
+        if tx.send(Message::Done(start, outs, Some(index))).is_err() {
             return; // the consumer is gone
         }
     }
@@ -268,11 +336,12 @@ fn consume<T, E>(
     stop: &AtomicBool,
     shared: &Shared<T>,
     rx: &Receiver<Message<T>>,
+    own: Option<OwnChunks<'_, T>>,
     sink: &mut dyn FnMut(u64, &T) -> Result<(), E>,
 ) -> Result<Outcome, OrderedError<E>> {
     let total = jobs.len();
     // chunks by their first position (chunks start at multiples of the chunk size)
-    let mut pending: BTreeMap<u64, Vec<T>> = BTreeMap::new();
+    let mut pending: BTreeMap<u64, (Vec<T>, Option<usize>)> = BTreeMap::new();
     let mut delivered = 0u64;
     let mut deadline: Option<Instant> = None;
     let poll = Duration::from_millis(20);
@@ -290,30 +359,33 @@ fn consume<T, E>(
                 });
             }
         }
-        match rx.recv_timeout(poll) {
-            Ok(Message::Done(pos, outs)) => {
-                pending.insert(pos, outs);
-                let before = delivered;
-                while let Some(outs) = pending.remove(&delivered) {
-                    for v in &outs {
-                        sink(jobs.id(delivered), v).map_err(OrderedError::Sink)?;
-                        delivered += 1;
+        let message = match rx.try_recv() {
+            Ok(m) => Ok(m),
+            Err(_) => {
+                // Nothing to write: run a chunk here if that is allowed and one is left.
+                let start = own.as_ref().filter(|_| deadline.is_none()).and_then(|o| {
+                    try_take(shared, stop, total, o.chunk, o.lookahead).map(|s| (o, s))
+                });
+                if let Some((o, start)) = start {
+                    match run_chunk(jobs, o.compute, start, o.chunk) {
+                        Ok(outs) => Ok(Message::Done(start, outs, None)),
+                        Err(job_id) => Ok(Message::Panicked(job_id)),
                     }
-                    if let Ok(mut d) = shared.delivered_chunks.lock() {
-                        d.push(outs);
-                    }
+                } else {
+                    rx.recv_timeout(poll)
                 }
-                if delivered > before {
-                    if let Ok(mut st) = shared.state.lock() {
-                        st.1 = delivered;
-                    }
-                    shared.moved.notify_all();
-                }
+            }
+        };
+        match message {
+            Ok(Message::Done(pos, outs, origin)) => {
+                pending.insert(pos, (outs, origin));
+                deliver(jobs, shared, &mut pending, &mut delivered, sink)?;
             }
             Ok(Message::Panicked(job_id)) => return Err(OrderedError::WorkerPanic { job_id }),
             Err(RecvTimeoutError::Timeout) => {}
             Err(RecvTimeoutError::Disconnected) => {
-                // Every worker has returned: only a stop makes them return early.
+                // Every worker has returned and the consumer has nothing left to run: only a
+                // stop makes that happen before the end.
                 let handed_out = shared.state.lock().map(|s| s.0).unwrap_or(delivered);
                 return Ok(Outcome::Stopped {
                     delivered,
@@ -323,6 +395,34 @@ fn consume<T, E>(
         }
     }
     Ok(Outcome::Complete)
+}
+
+/// Hand the chunks that are next in position order to `sink`.
+fn deliver<T, E>(
+    jobs: &Positions,
+    shared: &Shared<T>,
+    pending: &mut BTreeMap<u64, (Vec<T>, Option<usize>)>,
+    delivered: &mut u64,
+    sink: &mut dyn FnMut(u64, &T) -> Result<(), E>,
+) -> Result<(), OrderedError<E>> {
+    let before = *delivered;
+    while let Some((outs, origin)) = pending.remove(delivered) {
+        for v in &outs {
+            sink(jobs.id(*delivered), v).map_err(OrderedError::Sink)?;
+            *delivered += 1;
+        }
+        // the consumer's own chunks are dropped here, the workers' by their workers
+        if let Some(Ok(mut d)) = origin.map(|w| shared.delivered_chunks[w].lock()) {
+            d.push(outs);
+        }
+    }
+    if *delivered > before {
+        if let Ok(mut st) = shared.state.lock() {
+            st.1 = *delivered;
+        }
+        shared.moved.notify_all();
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -336,6 +436,7 @@ mod tests {
             chunk,
             lookahead,
             grace: Duration::from_secs(5),
+            consumer_computes: false,
         }
     }
 
@@ -376,6 +477,141 @@ mod tests {
             let (got, out) = collect(&jobs, &opts(threads, chunk, lookahead), compute.clone());
             assert_eq!(out, Outcome::Complete);
             assert_eq!(got, want, "threads {threads} chunk {chunk}");
+        }
+    }
+
+    fn computing(threads: usize, chunk: usize, lookahead: usize) -> Options {
+        Options {
+            consumer_computes: true,
+            ..opts(threads, chunk, lookahead)
+        }
+    }
+
+    #[test]
+    fn a_consumer_that_computes_gives_the_same_outputs_in_order() {
+        let jobs = Positions::new(&[(3, 120), (500, 530)]);
+        let compute: Arc<dyn Fn(u64) -> u64 + Send + Sync> = Arc::new(|id| {
+            std::thread::sleep(Duration::from_micros((id * 7919) % 5 * 300));
+            id * id
+        });
+        let (want, _) = collect(&jobs, &opts(1, 1, 1), compute.clone());
+        for (threads, chunk, lookahead) in
+            [(1, 1, 1), (1, 64, 64), (2, 1, 4), (2, 5, 16), (8, 3, 8)]
+        {
+            let (got, out) = collect(
+                &jobs,
+                &computing(threads, chunk, lookahead),
+                compute.clone(),
+            );
+            assert_eq!(out, Outcome::Complete);
+            assert_eq!(got, want, "threads {threads} chunk {chunk}");
+        }
+    }
+
+    #[test]
+    fn a_consumer_that_computes_uses_one_thread_fewer_and_runs_chunks_itself() {
+        let jobs = Positions::new(&[(0, 300)]);
+        let seen = Arc::new(Mutex::new(std::collections::HashSet::new()));
+        let s2 = seen.clone();
+        let compute: Arc<dyn Fn(u64) -> u64 + Send + Sync> = Arc::new(move |id| {
+            s2.lock().unwrap().insert(std::thread::current().id());
+            std::thread::sleep(Duration::from_micros(100));
+            id
+        });
+        let me = std::thread::current().id();
+        for threads in [1, 3] {
+            seen.lock().unwrap().clear();
+            let (got, out) = collect(&jobs, &computing(threads, 4, 32), compute.clone());
+            assert_eq!((out, got.len()), (Outcome::Complete, 300));
+            let threads_seen = seen.lock().unwrap().clone();
+            assert!(threads_seen.contains(&me), "the consumer ran jobs");
+            assert!(
+                threads_seen.len() <= threads,
+                "{threads_seen:?} for {threads}"
+            );
+        }
+    }
+
+    /// An output that records whether it is dropped on the thread that made it.
+    struct Tagged {
+        made_on: std::thread::ThreadId,
+        foreign_drops: Arc<AtomicUsize>,
+    }
+
+    impl Drop for Tagged {
+        fn drop(&mut self) {
+            if std::thread::current().id() != self.made_on {
+                self.foreign_drops.fetch_add(1, Ordering::SeqCst);
+            }
+        }
+    }
+
+    #[test]
+    fn every_output_is_dropped_on_the_thread_that_made_it() {
+        let jobs = Positions::new(&[(0, 2000)]);
+        for o in [opts(3, 4, 64), computing(3, 4, 64), computing(1, 8, 64)] {
+            let foreign = Arc::new(AtomicUsize::new(0));
+            let f2 = foreign.clone();
+            let compute: Arc<dyn Fn(u64) -> Tagged + Send + Sync> = Arc::new(move |_| Tagged {
+                made_on: std::thread::current().id(),
+                foreign_drops: f2.clone(),
+            });
+            let stop = Arc::new(AtomicBool::new(false));
+            let (mut n, mut during_run) = (0, usize::MAX);
+            let f3 = foreign.clone();
+            let mut sink = |_id: u64, _v: &Tagged| -> Result<(), ()> {
+                n += 1;
+                if n == 2000 {
+                    during_run = f3.load(Ordering::SeqCst);
+                }
+                Ok(())
+            };
+            let out = run_ordered(&jobs, &o, &stop, compute, &mut sink).unwrap();
+            assert_eq!((out, n), (Outcome::Complete, 2000));
+            // what is still in a worker's list at the end is dropped with `Shared`, on
+            // whichever thread lets go of it last: count the drops until the last output
+            assert_eq!(during_run, 0, "{o:?}");
+        }
+    }
+
+    #[test]
+    fn a_panic_in_the_consumers_own_chunk_is_an_error() {
+        let jobs = Positions::new(&[(0, 20)]);
+        let stop = Arc::new(AtomicBool::new(false));
+        let compute: Arc<dyn Fn(u64) -> u64 + Send + Sync> = Arc::new(|id| {
+            assert!(id != 5, "boom");
+            id
+        });
+        let mut sink = |_id: u64, _v: &u64| -> Result<(), ()> { Ok(()) };
+        let err = run_ordered(&jobs, &computing(1, 2, 4), &stop, compute, &mut sink).unwrap_err();
+        assert!(matches!(err, OrderedError::WorkerPanic { job_id: 5 }));
+    }
+
+    #[test]
+    fn a_stop_with_a_computing_consumer_delivers_a_prefix() {
+        let jobs = Positions::new(&[(0, 1000)]);
+        for threads in [1, 2] {
+            let stop = Arc::new(AtomicBool::new(false));
+            let s2 = stop.clone();
+            let compute: Arc<dyn Fn(u64) -> u64 + Send + Sync> = Arc::new(move |id| {
+                if id == 40 {
+                    s2.store(true, Ordering::SeqCst);
+                }
+                std::thread::sleep(Duration::from_micros(300));
+                id
+            });
+            let mut got = Vec::new();
+            let mut sink = |id: u64, _v: &u64| -> Result<(), ()> {
+                got.push(id);
+                Ok(())
+            };
+            let out =
+                run_ordered(&jobs, &computing(threads, 4, 16), &stop, compute, &mut sink).unwrap();
+            let Outcome::Stopped { delivered, .. } = out else {
+                panic!("not stopped: {out:?}");
+            };
+            assert!((41..80).contains(&delivered), "delivered {delivered}");
+            assert_eq!(got, (0..delivered).collect::<Vec<_>>());
         }
     }
 

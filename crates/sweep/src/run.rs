@@ -412,6 +412,8 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary, RunError> {
             chunk,
             lookahead,
             grace: opts.grace,
+            // cheap jobs: the writer runs chunks too, so `threads` cores are busy, not more
+            consumer_computes: !plan.task.heavy(),
         },
         &opts.stop.flag,
         compute,
