@@ -247,15 +247,20 @@ fn try_take<T>(
 }
 
 /// Run the jobs of the chunk at `start`: the outputs, or the id of the job that panicked.
+/// With `stop`, the chunk ends early (fewer outputs) once a stop is requested.
 fn run_chunk<T>(
     positions: &Positions,
     compute: &(dyn Fn(u64) -> T + Send + Sync),
     start: u64,
     chunk: u64,
+    stop: Option<&AtomicBool>,
 ) -> Result<Vec<T>, u64> {
     let end = (start + chunk).min(positions.len());
     let mut outs = Vec::with_capacity((end - start) as usize);
     for pos in start..end {
+        if stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
+            break;
+        }
         let id = positions.id(pos);
         match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| compute(id))) {
             Ok(v) => outs.push(v),
@@ -317,7 +322,7 @@ fn worker<T>(
             }
         };
         // one message per chunk: the consumer wakes once per chunk, not once per job
-        let outs = match run_chunk(positions, compute, start, chunk) {
+        let outs = match run_chunk(positions, compute, start, chunk, None) {
             Ok(outs) => outs,
             Err(id) => {
                 let _ = tx.send(Message::Panicked(id));
@@ -344,6 +349,9 @@ fn consume<T, E>(
     let mut pending: BTreeMap<u64, (Vec<T>, Option<usize>)> = BTreeMap::new();
     let mut delivered = 0u64;
     let mut deadline: Option<Instant> = None;
+    // where a chunk of the consumer's own was cut short by a stop: nothing after it can be
+    // delivered, so the consumer waits for nothing beyond it
+    let mut cut_at: Option<u64> = None;
     let poll = Duration::from_millis(20);
     while delivered < total {
         if deadline.is_none() && stop.load(Ordering::SeqCst) {
@@ -351,8 +359,9 @@ fn consume<T, E>(
         }
         if let Some(d) = deadline {
             let handed_out = shared.state.lock().map(|s| s.0).unwrap_or(delivered);
+            let deliverable = cut_at.map_or(handed_out, |c| c.min(handed_out));
             // Everything started has been delivered, or the grace period is over.
-            if delivered >= handed_out || Instant::now() >= d {
+            if delivered >= deliverable || Instant::now() >= d {
                 return Ok(Outcome::Stopped {
                     delivered,
                     abandoned: handed_out.saturating_sub(delivered),
@@ -367,8 +376,15 @@ fn consume<T, E>(
                     try_take(shared, stop, total, o.chunk, o.lookahead).map(|s| (o, s))
                 });
                 if let Some((o, start)) = start {
-                    match run_chunk(jobs, o.compute, start, o.chunk) {
-                        Ok(outs) => Ok(Message::Done(start, outs, None)),
+                    // the consumer stops between jobs: no chunk of its own outlasts the grace
+                    match run_chunk(jobs, o.compute, start, o.chunk, Some(stop)) {
+                        Ok(outs) => {
+                            let end = (start + o.chunk).min(total);
+                            if start + (outs.len() as u64) < end {
+                                cut_at = Some(start + outs.len() as u64);
+                            }
+                            Ok(Message::Done(start, outs, None))
+                        }
                         Err(job_id) => Ok(Message::Panicked(job_id)),
                     }
                 } else {
@@ -613,6 +629,38 @@ mod tests {
             assert!((41..80).contains(&delivered), "delivered {delivered}");
             assert_eq!(got, (0..delivered).collect::<Vec<_>>());
         }
+    }
+
+    #[test]
+    fn a_stop_cuts_the_consumers_own_chunk_short() {
+        // 64 jobs of 50 ms in one chunk on the consumer alone: a stop after job 3 must not
+        // wait for the other 60 (3 s)
+        let jobs = Positions::new(&[(0, 64)]);
+        let stop = Arc::new(AtomicBool::new(false));
+        let s2 = stop.clone();
+        let compute: Arc<dyn Fn(u64) -> u64 + Send + Sync> = Arc::new(move |id| {
+            std::thread::sleep(Duration::from_millis(50));
+            if id == 3 {
+                s2.store(true, Ordering::SeqCst);
+            }
+            id
+        });
+        let mut got = Vec::new();
+        let mut sink = |id: u64, _v: &u64| -> Result<(), ()> {
+            got.push(id);
+            Ok(())
+        };
+        let t0 = Instant::now();
+        let out = run_ordered(&jobs, &computing(1, 64, 64), &stop, compute, &mut sink).unwrap();
+        assert!(t0.elapsed() < Duration::from_secs(1), "{:?}", t0.elapsed());
+        assert_eq!(
+            out,
+            Outcome::Stopped {
+                delivered: 4,
+                abandoned: 60
+            }
+        );
+        assert_eq!(got, vec![0, 1, 2, 3]);
     }
 
     #[test]
