@@ -8,7 +8,7 @@ use model::criticality::{Branch as Side, CriticalityOptions, classify_hopf_point
 use model::periodic_orbit::{
     LuGreBranch, PeriodicOrbitError, PeriodicOrbitOptions, Start, periodic_orbit_branches,
 };
-use model::simulation::{InitialHistory, SimulationOptions, simulate};
+use model::simulation::{HistorySnapshot, InitialHistory, SimulationOptions, simulate};
 use model::{LuGre, Params};
 use num_complex::Complex64;
 use std::sync::Arc;
@@ -39,6 +39,17 @@ fn upper_branch_with(
     max_points: usize,
     step_max: f64,
 ) -> LuGreBranch {
+    upper_branch_at(&paper(kc1), range, intervals, max_points, step_max)
+}
+
+/// The upper branch of the parameters `p` (any delay), exact law.
+fn upper_branch_at(
+    p: &Params,
+    range: (f64, f64),
+    intervals: usize,
+    max_points: usize,
+    step_max: f64,
+) -> LuGreBranch {
     let opts = PeriodicOrbitOptions {
         range,
         start: Start::Upper,
@@ -52,7 +63,7 @@ fn upper_branch_with(
         },
         ..Default::default()
     };
-    let mut b = periodic_orbit_branches(&paper(kc1), &opts).unwrap();
+    let mut b = periodic_orbit_branches(p, &opts).unwrap();
     assert_eq!(b.len(), 1);
     b.remove(0)
 }
@@ -108,19 +119,60 @@ fn amplitude_grows_like_the_normal_form_predicts() {
 /// Stable pure-slip orbits match long simulations of the same vb in amplitude and period.
 #[test]
 fn stable_pure_slip_orbits_match_simulations() {
-    let b = upper_branch(9.0, (0.1, 0.2), 40, 60);
+    stable_pure_slip_orbits_match_simulations_at(&paper(9.0), (0.1, 0.2), 60);
+}
+
+/// The same at other delays and gains: t1 = 1.5 (kc1 = 3 and 6: periods 5.2 and 4.1, the
+/// delay a third of the period) and t1 = 0.3 with kc1 = 9.
+#[test]
+fn stable_pure_slip_orbits_match_simulations_at_other_delays() {
+    for (t1, kc1) in [(1.5, 3.0), (1.5, 6.0), (0.3, 9.0)] {
+        let p = Params {
+            kc1,
+            t1,
+            ..Params::paper()
+        };
+        stable_pure_slip_orbits_match_simulations_at(&p, (0.05, 1.0), 80);
+    }
+}
+
+fn stable_pure_slip_orbits_match_simulations_at(
+    base: &Params,
+    range: (f64, f64),
+    max_points: usize,
+) {
+    let b = upper_branch_at(
+        base,
+        range,
+        40,
+        max_points,
+        periodic::Options::default().step_max,
+    );
     let mut checked = 0;
-    for s in b
+    for (s, pt) in b
         .points
         .iter()
-        .filter(|s| !s.stick && s.stable && s.mu.norm() < 0.5 && s.amplitude > 0.03)
+        .zip(&b.branch.points)
+        .filter(|(s, _)| !s.stick && s.stable && s.mu.norm() < 0.5 && s.amplitude > 0.03)
         .step_by(4)
         .take(2)
     {
         let p = Params {
             vb: s.param,
-            ..paper(9.0)
+            ..*base
         };
+        // start on the orbit (600 samples over a delay or a period, whichever is longer): a
+        // stable cycle past a fold coexists with the stable equilibrium
+        let span = p.t1.max(pt.orbit.period);
+        let times: Vec<f64> = (0..=600).map(|k| span * (k as f64 / 600.0 - 1.0)).collect();
+        let states = times
+            .iter()
+            .map(|&t| {
+                let mut y = [0.0; 3];
+                pt.orbit.eval((t / pt.orbit.period).rem_euclid(1.0), &mut y);
+                y
+            })
+            .collect();
         let sim = simulate(
             &p,
             &[],
@@ -129,9 +181,7 @@ fn stable_pure_slip_orbits_match_simulations() {
                 settle: 200.0,
                 rtol: 1e-11,
                 atol: 1e-13,
-                initial: InitialHistory::Equilibrium {
-                    perturbation: [0.05, 0.0, 0.0],
-                },
+                initial: InitialHistory::Previous(HistorySnapshot { times, states }),
                 ..SimulationOptions::default()
             },
         );
@@ -153,7 +203,12 @@ fn stable_pure_slip_orbits_match_simulations() {
         assert!((sim.summary.u_max - s.u_max).abs() <= 1e-5 * s.u_max.abs().max(1e-2));
         checked += 1;
     }
-    assert!(checked >= 1, "no stable pure-slip point checked");
+    assert!(
+        checked >= 1,
+        "no stable pure-slip point checked at kc1 {} t1 {}",
+        base.kc1,
+        base.t1
+    );
 }
 
 /// The dominant multipliers against the monodromy of the integrator's flow map: the state of
@@ -163,22 +218,62 @@ fn stable_pure_slip_orbits_match_simulations() {
 /// the same points: central differences give the `(n + 2)²` matrix.
 #[test]
 fn multipliers_match_the_integrators_monodromy() {
-    let b = upper_branch(9.0, (0.1, 0.2), 40, 30);
+    multipliers_match_the_monodromy_at(&paper(9.0), (0.1, 0.2), 30, 0.03, 14, 0.05);
+}
+
+/// The same with the delay longer than the period (t1 = 8, kc1 = 1.5: T ≈ 5.5, an unstable
+/// pure-slip orbit, the history a Chebyshev interpolant on 60 points) and at t1 = 1.5: the
+/// multipliers of modulus > 0.1 (at t1 = 8 one of modulus 0.06 differs by 2.4e-6, where the
+/// trivial multiplier of the difference quotients is off by 7e-7).
+#[test]
+fn multipliers_match_the_integrators_monodromy_at_other_delays() {
+    for (t1, kc1, n) in [(8.0, 1.5, 60), (1.5, 6.0, 20)] {
+        let p = Params {
+            kc1,
+            t1,
+            ..Params::paper()
+        };
+        multipliers_match_the_monodromy_at(&p, (0.05, 1.0), 30, 0.01, n, 0.1);
+    }
+}
+
+fn multipliers_match_the_monodromy_at(
+    base: &Params,
+    range: (f64, f64),
+    max_points: usize,
+    min_amplitude: f64,
+    n: usize,
+    min_modulus: f64,
+) {
+    let b = upper_branch_at(
+        base,
+        range,
+        40,
+        max_points,
+        periodic::Options::default().step_max,
+    );
     let pt = b
         .branch
         .points
         .iter()
         .rev()
-        .find(|pt| pt.orbit.amplitude(0) > 0.03 && pt.orbit.extrema(1).1 < pt.orbit.param - 0.01)
+        .find(|pt| {
+            pt.orbit.amplitude(0) > min_amplitude && pt.orbit.extrema(1).1 < pt.orbit.param - 0.01
+        })
         .expect("a pure-slip point");
     let orbit = pt.orbit.clone();
     let fl = pt.floquet.clone().unwrap();
     let p = Params {
         vb: orbit.param,
-        ..paper(9.0)
+        ..*base
     };
     let (t1, period) = (p.t1, orbit.period);
-    let n = 14;
+    eprintln!(
+        "kc1 {} t1 {t1}: vb {} period {period} amplitude {}",
+        p.kc1,
+        p.vb,
+        orbit.amplitude(0)
+    );
     let nodes: Vec<f64> = (0..n)
         .map(|j| -0.5 * t1 * (1.0 - (std::f64::consts::PI * j as f64 / (n - 1) as f64).cos()))
         .collect(); // from 0 down to −t1
@@ -254,9 +349,9 @@ fn multipliers_match_the_integrators_monodromy() {
         .map(|c| Complex64::new(c.re, c.im))
         .collect();
     fd.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
-    // the collocation multipliers of modulus > 0.05 each have a partner in the FD set
+    // the collocation multipliers of modulus > min_modulus each have a partner in the FD set
     let mut checked = 0;
-    for mu in fl.multipliers.iter().filter(|m| m.norm() > 0.05) {
+    for mu in fl.multipliers.iter().filter(|m| m.norm() > min_modulus) {
         let best = fd
             .iter()
             .map(|f| (f - mu).norm())
