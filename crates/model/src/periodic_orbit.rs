@@ -233,7 +233,7 @@ pub enum PeriodicOrbitError {
     #[error(transparent)]
     Chart(#[from] ChartError),
     /// No Hopf point of the requested kind in the range.
-    #[error("no {kind} Hopf point of `{param}` in [{lo}, {hi}]")]
+    #[error("no {kind}Hopf point of `{param}` in [{lo}, {hi}]")]
     NoHopfPoint {
         /// upper / lower / any.
         kind: &'static str,
@@ -476,8 +476,8 @@ pub fn periodic_orbit_branches(
     if hopf.is_empty() {
         return Err(PeriodicOrbitError::NoHopfPoint {
             kind: match opts.start {
-                Start::Upper => "upper",
-                Start::Lower => "lower",
+                Start::Upper => "upper ",
+                Start::Lower => "lower ",
                 Start::All => "",
             },
             param: opts.param.clone(),
