@@ -13,13 +13,13 @@
 //! metadata records the config, its hash, the version, the shard and the job range
 //! ([`keys`]); [`scan`] trusts a part only after reading that footer.
 
-use crate::table::{Column, JobOutput, RowBatcher, TableSpec, schema};
+use crate::table::{Column, JobOutput, RowBatcher, Storage, TableSpec, schema};
 use arrow::array::{Array, RecordBatch, StringArray};
 use arrow::datatypes::{DataType, SchemaRef};
 use parquet::arrow::ArrowWriter;
 use parquet::arrow::ProjectionMask;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-use parquet::basic::{Compression, ZstdLevel};
+use parquet::basic::{Compression, Encoding, ZstdLevel};
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 use parquet::file::reader::{FileReader, SerializedFileReader};
@@ -301,33 +301,128 @@ pub struct RunMeta {
     pub row_group_rows: usize,
 }
 
+/// Parts of fewer rows than this, written in one go, are stored uncompressed: zstd gains
+/// nothing on column chunks of a few values, and each compressed column chunk costs a zstd
+/// context (about 20 µs here, most of it the `cpuid` of its set-up; a one-job `simulate`
+/// process has 30 main-table columns).
+const SMALL_PART_ROWS: usize = 256;
+
+/// A job with at least this many rows of a table is handed to the Parquet writer at once.
+const LARGE_JOB_ROWS: usize = 4096;
+
+/// A part being written; its Parquet writer is made at the first batch, when the part's size
+/// (small, written at close, or not) is known.
 struct OpenFile {
     tmp: PathBuf,
-    writer: ArrowWriter<File>,
+    state: FileState,
+}
+
+enum FileState {
+    Pending {
+        file: File,
+        schema: SchemaRef,
+        storage: Storage,
+        row_group_rows: usize,
+    },
+    Open(ArrowWriter<File>),
+    Poisoned,
 }
 
 fn open_writer(
     dir: &Path,
     start: u64,
     schema: SchemaRef,
+    storage: Storage,
     meta: &RunMeta,
 ) -> Result<OpenFile, DatasetError> {
     let tmp = dir.join(tmp_name(start));
     let file = File::create(&tmp).map_err(io("cannot create", &tmp))?;
+    Ok(OpenFile {
+        tmp,
+        state: FileState::Pending {
+            file,
+            schema,
+            storage,
+            row_group_rows: meta.row_group_rows.max(1),
+        },
+    })
+}
+
+/// The writer properties of a table: zstd unless `compress` is false; float columns plain,
+/// without a dictionary (computed values rarely repeat, so the dictionary only costs hashing
+/// before it is abandoned: 15 % of the CPU time of a 20 000-sample simulate job, and 24 %
+/// larger files); a [`Storage::Series`] table's float columns uncompressed, its axis
+/// byte-stream-split.
+fn properties(
+    schema: &SchemaRef,
+    storage: Storage,
+    row_group_rows: usize,
+    compress: bool,
+) -> WriterProperties {
+    let zstd = Compression::ZSTD(ZstdLevel::default());
     let mut props = WriterProperties::builder()
-        .set_compression(Compression::ZSTD(ZstdLevel::default()))
-        .set_max_row_group_row_count(Some(meta.row_group_rows.max(1)));
-    // float columns plain, without a dictionary: computed values rarely repeat, so the
-    // dictionary only costs hashing before it is abandoned (15 % of the CPU time of a
-    // 20 000-sample simulate job, and 24 % larger files; docs/perf/integrator.md)
+        .set_compression(if compress {
+            zstd
+        } else {
+            Compression::UNCOMPRESSED
+        })
+        .set_max_row_group_row_count(Some(row_group_rows));
     for f in schema.fields() {
-        if f.data_type() == &DataType::Float64 {
-            props = props.set_column_dictionary_enabled(ColumnPath::from(f.name().as_str()), false);
+        if f.data_type() != &DataType::Float64 {
+            continue;
+        }
+        let col = || ColumnPath::from(f.name().as_str());
+        props = props.set_column_dictionary_enabled(col(), false);
+        if let Storage::Series { axis } = storage {
+            if f.name() == axis {
+                props = props.set_column_encoding(col(), Encoding::BYTE_STREAM_SPLIT);
+            } else {
+                props = props.set_column_compression(col(), Compression::UNCOMPRESSED);
+            }
         }
     }
-    let props = props.build();
-    let writer = ArrowWriter::try_new(file, schema, Some(props)).map_err(fmt_err(&tmp))?;
-    Ok(OpenFile { tmp, writer })
+    props.build()
+}
+
+impl OpenFile {
+    /// Write a batch; `last`: the part ends with it.
+    fn write(
+        &mut self,
+        batch: Result<RecordBatch, arrow::error::ArrowError>,
+        last: bool,
+    ) -> Result<(), DatasetError> {
+        let batch = batch.map_err(|e| DatasetError::Format {
+            path: self.tmp.clone(),
+            message: e.to_string(),
+        })?;
+        let writer = self.writer(last && batch.num_rows() < SMALL_PART_ROWS)?;
+        writer.write(&batch).map_err(fmt_err(&self.tmp))
+    }
+
+    /// The Parquet writer, made now if it is not yet (`small`: uncompressed).
+    fn writer(&mut self, small: bool) -> Result<&mut ArrowWriter<File>, DatasetError> {
+        if let FileState::Pending { .. } = self.state {
+            let FileState::Pending {
+                file,
+                schema,
+                storage,
+                row_group_rows,
+            } = std::mem::replace(&mut self.state, FileState::Poisoned)
+            else {
+                unreachable!("matched above")
+            };
+            let props = properties(&schema, storage, row_group_rows, !small);
+            let w = ArrowWriter::try_new(file, schema, Some(props)).map_err(fmt_err(&self.tmp))?;
+            self.state = FileState::Open(w);
+        }
+        match &mut self.state {
+            FileState::Open(w) => Ok(w),
+            _ => Err(DatasetError::Format {
+                path: self.tmp.clone(),
+                message: "the part's writer failed to open".into(),
+            }),
+        }
+    }
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -346,11 +441,15 @@ fn close_writer(
     kv.push((keys::ROWS, rows.to_string()));
     kv.push((keys::FAILED_JOBS, failed.to_string()));
     kv.push((keys::TABLE, table.to_string()));
+    // a part without rows: no column chunk to compress
+    let writer = f.writer(true)?;
     for (k, v) in kv {
-        f.writer
-            .append_key_value_metadata(KeyValue::new(k.to_string(), v));
+        writer.append_key_value_metadata(KeyValue::new(k.to_string(), v));
     }
-    let file = f.writer.into_inner().map_err(fmt_err(&f.tmp))?;
+    let FileState::Open(writer) = f.state else {
+        unreachable!("opened above")
+    };
+    let file = writer.into_inner().map_err(fmt_err(&f.tmp))?;
     file.sync_all().map_err(io("cannot sync", &f.tmp))?;
     drop(file);
     let dest = dir.join(part_name(start, end));
@@ -363,6 +462,7 @@ struct TableOut {
     dir: PathBuf,
     name: &'static str,
     columns: Vec<Column>,
+    storage: Storage,
 }
 
 /// Writes consecutive jobs into part files (the main table and every side table), rolling
@@ -411,6 +511,7 @@ impl PartWriter {
                 dir: dir.to_path_buf(),
                 name: "rows",
                 columns: columns.to_vec(),
+                storage: Storage::Compressed,
             },
             side: side
                 .iter()
@@ -418,6 +519,7 @@ impl PartWriter {
                     dir: dir.join(t.name),
                     name: t.name,
                     columns: t.columns.clone(),
+                    storage: t.storage,
                 })
                 .collect(),
             part_rows,
@@ -429,7 +531,7 @@ impl PartWriter {
 
     fn open(&self, t: &TableOut, start: u64) -> Result<OpenPart, DatasetError> {
         Ok(OpenPart {
-            file: open_writer(&t.dir, start, schema(&t.columns), &self.meta)?,
+            file: open_writer(&t.dir, start, schema(&t.columns), t.storage, &self.meta)?,
             batch: RowBatcher::new(&t.columns),
             rows: 0,
         })
@@ -481,8 +583,11 @@ impl PartWriter {
                     message,
                 })?;
             part.rows += rows.len() as u64;
-            if part.batch.len() >= rg {
-                write(&mut part.file, part.batch.finish())?;
+            // a job's many rows (a time series) go to the Parquet writer at once: the column
+            // buffers then stay one job long and are reused by the allocator, where buffers
+            // growing to a row group would be fresh pages each time
+            if part.batch.len() >= rg || rows.len() >= LARGE_JOB_ROWS {
+                part.file.write(part.batch.finish(), false)?;
             }
         }
         if !out.is_ok() {
@@ -502,7 +607,7 @@ impl PartWriter {
         };
         for (mut part, t) in c.side.into_iter().zip(&self.side) {
             if !part.batch.is_empty() {
-                write(&mut part.file, part.batch.finish())?;
+                part.file.write(part.batch.finish(), true)?;
             }
             close_writer(
                 part.file, &t.dir, c.start, c.next, part.rows, 0, t.name, &self.meta,
@@ -510,7 +615,7 @@ impl PartWriter {
         }
         let mut main = c.main;
         if !main.batch.is_empty() {
-            write(&mut main.file, main.batch.finish())?;
+            main.file.write(main.batch.finish(), true)?;
         }
         let p = close_writer(
             main.file,
@@ -525,17 +630,6 @@ impl PartWriter {
         self.written.push(p);
         Ok(())
     }
-}
-
-fn write(
-    f: &mut OpenFile,
-    batch: Result<RecordBatch, arrow::error::ArrowError>,
-) -> Result<(), DatasetError> {
-    let batch = batch.map_err(|e| DatasetError::Format {
-        path: f.tmp.clone(),
-        message: e.to_string(),
-    })?;
-    f.writer.write(&batch).map_err(fmt_err(&f.tmp))
 }
 
 /// Count the values of the `status` column over the parts.

@@ -61,17 +61,56 @@ pub struct Column {
     pub nullable: bool,
 }
 
+/// The values of one non-string column: the values, and their validity once a null came
+/// (a column without nulls, the common case, is one dense vector that the writer copies in
+/// one go).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Col<T> {
+    values: Vec<T>,
+    /// Empty while every value is valid.
+    valid: Vec<bool>,
+}
+
+impl<T: Copy + Default> Col<T> {
+    #[inline]
+    fn push(&mut self, v: Option<T>) {
+        match v {
+            Some(x) => {
+                self.values.push(x);
+                if !self.valid.is_empty() {
+                    self.valid.push(true);
+                }
+            }
+            None => {
+                if self.valid.is_empty() {
+                    self.valid = vec![true; self.values.len()];
+                }
+                self.values.push(T::default());
+                self.valid.push(false);
+            }
+        }
+    }
+
+    fn reserve(&mut self, n: usize) {
+        self.values.reserve(n);
+    }
+
+    fn len(&self) -> usize {
+        self.values.len()
+    }
+}
+
 /// The values of one column, as a job produced them.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ColumnData {
     /// Floats.
-    F64(Vec<Option<f64>>),
+    F64(Col<f64>),
     /// u32s.
-    U32(Vec<Option<u32>>),
+    U32(Col<u32>),
     /// u64s.
-    U64(Vec<Option<u64>>),
+    U64(Col<u64>),
     /// Booleans.
-    Bool(Vec<Option<bool>>),
+    Bool(Col<bool>),
     /// Strings.
     Str(Vec<Option<String>>),
 }
@@ -79,10 +118,10 @@ pub enum ColumnData {
 impl ColumnData {
     fn new(t: DataType) -> Self {
         match t {
-            DataType::F64 => ColumnData::F64(Vec::new()),
-            DataType::U32 => ColumnData::U32(Vec::new()),
-            DataType::U64 => ColumnData::U64(Vec::new()),
-            DataType::Bool => ColumnData::Bool(Vec::new()),
+            DataType::F64 => ColumnData::F64(Col::default()),
+            DataType::U32 => ColumnData::U32(Col::default()),
+            DataType::U64 => ColumnData::U64(Col::default()),
+            DataType::Bool => ColumnData::Bool(Col::default()),
             DataType::Str => ColumnData::Str(Vec::new()),
         }
     }
@@ -364,6 +403,20 @@ fn col_len(c: &ColumnData) -> usize {
     }
 }
 
+/// How a table's columns are stored in its part files (docs/schema.md, "Encodings").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Storage {
+    /// zstd on every column.
+    Compressed,
+    /// A sampled series: the float columns plain and uncompressed (computed floats gain about
+    /// 25 % from zstd, at about a tenth of the CPU time of a `simulate` job), except the time
+    /// axis `axis`, stored byte-stream-split with zstd (regular samples shrink about 80×).
+    Series {
+        /// The sampled time column.
+        axis: &'static str,
+    },
+}
+
 /// A side table: a directory `DIR/<name>/` of part files next to the main table.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TableSpec {
@@ -371,29 +424,44 @@ pub struct TableSpec {
     pub name: &'static str,
     /// Its columns after `job_id`.
     pub columns: Vec<Column>,
+    /// How its columns are stored.
+    pub storage: Storage,
 }
 
 /// A typed handle on a side table whose rows are records `R`.
 pub struct SideTable<R> {
     /// Directory name.
     pub name: &'static str,
+    /// How its columns are stored.
+    pub storage: Storage,
     _rows: PhantomData<fn() -> R>,
 }
 
 impl<R: Record> SideTable<R> {
-    /// A side table named `name` (a directory name: lower case, no `/`).
+    /// A side table named `name` (a directory name: lower case, no `/`), zstd-compressed.
     pub const fn new(name: &'static str) -> Self {
         Self {
             name,
+            storage: Storage::Compressed,
             _rows: PhantomData,
         }
     }
 
-    /// Its name and columns.
+    /// A side table of samples along the float column `axis` ([`Storage::Series`]).
+    pub const fn series(name: &'static str, axis: &'static str) -> Self {
+        Self {
+            name,
+            storage: Storage::Series { axis },
+            _rows: PhantomData,
+        }
+    }
+
+    /// Its name, columns and storage.
     pub fn spec(&self) -> TableSpec {
         TableSpec {
             name: self.name,
             columns: R::columns(),
+            storage: self.storage,
         }
     }
 }
@@ -572,12 +640,27 @@ impl Builder {
 
     /// Append a column's data; `Err` (nothing appended) if its type is not this builder's.
     fn append(&mut self, c: &ColumnData) -> Result<(), DataType> {
+        // without nulls one copy of the values; with them the values and their validity
+        macro_rules! col {
+            ($b:expr, $v:expr) => {
+                if $v.valid.is_empty() {
+                    $b.append_slice(&$v.values)
+                } else {
+                    $b.append_values(&$v.values, &$v.valid)
+                }
+            };
+        }
         match (self, c) {
-            // one reservation and no per-value null bookkeeping until a null appears
-            (Builder::F64(b), ColumnData::F64(v)) => b.extend_from_iter_option(v.iter().copied()),
-            (Builder::U32(b), ColumnData::U32(v)) => b.extend_from_iter_option(v.iter().copied()),
-            (Builder::U64(b), ColumnData::U64(v)) => b.extend_from_iter_option(v.iter().copied()),
-            (Builder::Bool(b), ColumnData::Bool(v)) => v.iter().for_each(|x| b.append_option(*x)),
+            (Builder::F64(b), ColumnData::F64(v)) => col!(b, v),
+            (Builder::U32(b), ColumnData::U32(v)) => col!(b, v),
+            (Builder::U64(b), ColumnData::U64(v)) => col!(b, v),
+            (Builder::Bool(b), ColumnData::Bool(v)) => {
+                if v.valid.is_empty() {
+                    b.append_slice(&v.values)
+                } else {
+                    b.append_values(&v.values, &v.valid).map_err(|_| DataType::Bool)?
+                }
+            }
             (Builder::Str(b), ColumnData::Str(v)) => {
                 v.iter().for_each(|x| b.append_option(x.as_deref()))
             }

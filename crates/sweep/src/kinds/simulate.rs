@@ -183,7 +183,7 @@ crate::record! {
 }
 
 /// `timeseries/`: (τ, x, u, z) every `output_interval`.
-pub const TIMESERIES: SideTable<Sample> = SideTable::new("timeseries");
+pub const TIMESERIES: SideTable<Sample> = SideTable::series("timeseries", "tau");
 
 /// `segments/`: one summary per stretch of constant parameters.
 pub const SEGMENTS: SideTable<SegmentRow> = SideTable::new("segments");
