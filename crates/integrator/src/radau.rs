@@ -212,6 +212,59 @@ fn bisect(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
     0.5 * (lo + hi)
 }
 
+/// `P_s(2c − 1) − P_{s−1}(2c − 1)`, whose zeros are the Radau IIA nodes.
+fn node_polynomial(s: usize, c: f64) -> f64 {
+    legendre(s, 2.0 * c - 1.0) - legendre(s - 1, 2.0 * c - 1.0)
+}
+
+/// Fine grid of the node search: each interior node is bisected in the interval
+/// `[g, g + 1] / NODE_GRID` that brackets it.
+const NODE_GRID: usize = 4000;
+/// Grid points per coarse block of the search (0.01 wide; interior nodes are ≥ 0.1 apart
+/// for `s ≤ 7`, so a block holds at most one).
+const NODE_BLOCK: usize = 40;
+
+/// The nodes `c_1 < … < c_s = 1`: the sign changes of [`node_polynomial`] on the intervals
+/// `[g, g + 1] / NODE_GRID`, `g < NODE_GRID − 1`, each bisected, then `c_s = 1`. The blocks
+/// of [`NODE_BLOCK`] intervals without a sign change at their ends are skipped and the
+/// interval inside the others found by bisection on the grid, which gives the brackets (and
+/// so the bits) of a scan of every interval with about a fiftieth of its evaluations.
+fn radau_nodes(s: usize) -> Vec<f64> {
+    let q = |c: f64| node_polynomial(s, c);
+    let at = |g: usize| q(g as f64 / NODE_GRID as f64);
+    let mut c = Vec::with_capacity(s);
+    let mut g0 = 0;
+    while g0 < NODE_GRID - 1 {
+        // the block of intervals g0 .. g1 − 1 (the last interval ends before 1)
+        let g1 = (g0 + NODE_BLOCK).min(NODE_GRID - 1);
+        let (q0, q1) = (at(g0), at(g1));
+        if g0 > 0 && q0 == 0.0 {
+            // q vanishes at a grid point: that point is the node
+            c.push(g0 as f64 / NODE_GRID as f64);
+        } else if q0 * q1 < 0.0 {
+            // bisection on the grid for the bracketing interval (or a zero at a grid point)
+            let (mut lo, mut hi) = (g0, g1);
+            while hi - lo > 1 {
+                let mid = (lo + hi) / 2;
+                let qm = at(mid);
+                if qm == 0.0 {
+                    (lo, hi) = (mid, mid);
+                } else if (qm > 0.0) == (q0 > 0.0) {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            let (a, b) = (lo as f64 / NODE_GRID as f64, hi as f64 / NODE_GRID as f64);
+            c.push(if lo == hi { a } else { bisect(q, a, b) });
+        }
+        // q1 = 0: the next block's first point (a node there is the next block's)
+        g0 = g1;
+    }
+    c.push(1.0);
+    c
+}
+
 impl RadauTableau {
     /// The tableau for `s` stages, computed once per process (runs of a sweep share it).
     pub(crate) fn cached(s: usize) -> &'static Self {
@@ -231,19 +284,7 @@ impl RadauTableau {
             s % 2 == 1 && s <= 7,
             "Radau IIA with {s} stages is not provided"
         );
-        // nodes: sign changes of P_s(2c − 1) − P_{s−1}(2c − 1) on (0, 1), then c_s = 1
-        let q = |c: f64| legendre(s, 2.0 * c - 1.0) - legendre(s - 1, 2.0 * c - 1.0);
-        let grid = 4000;
-        let mut c = Vec::with_capacity(s);
-        for g in 0..grid - 1 {
-            let (lo, hi) = (g as f64 / grid as f64, (g + 1) as f64 / grid as f64);
-            if g > 0 && q(lo) == 0.0 {
-                c.push(lo);
-            } else if q(lo) * q(hi) < 0.0 {
-                c.push(bisect(q, lo, hi));
-            }
-        }
-        c.push(1.0);
+        let c = radau_nodes(s);
         assert_eq!(c.len(), s, "Radau nodes not separated by the grid");
         // A: Σ_j a_ij c_j^{k−1} = c_i^k / k, k = 1..s  ⇔  Vᵀ a_i = rhs_i
         let vt: Vec<f64> = (0..s)
@@ -356,6 +397,32 @@ impl RadauTableau {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_block_search_finds_the_nodes_of_the_full_scan_to_the_bit() {
+        for s in [1, 3, 5, 7] {
+            let q = |c: f64| node_polynomial(s, c);
+            let mut full = Vec::new();
+            for g in 0..NODE_GRID - 1 {
+                let (lo, hi) = (
+                    g as f64 / NODE_GRID as f64,
+                    (g + 1) as f64 / NODE_GRID as f64,
+                );
+                if g > 0 && q(lo) == 0.0 {
+                    full.push(lo);
+                } else if q(lo) * q(hi) < 0.0 {
+                    full.push(bisect(q, lo, hi));
+                }
+            }
+            full.push(1.0);
+            let fast = radau_nodes(s);
+            assert_eq!(
+                fast.iter().map(|c| c.to_bits()).collect::<Vec<_>>(),
+                full.iter().map(|c| c.to_bits()).collect::<Vec<_>>(),
+                "s = {s}"
+            );
+        }
+    }
 
     #[test]
     fn three_stages_match_the_closed_form() {

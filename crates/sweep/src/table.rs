@@ -658,7 +658,8 @@ impl Builder {
                 if v.valid.is_empty() {
                     b.append_slice(&v.values)
                 } else {
-                    b.append_values(&v.values, &v.valid).map_err(|_| DataType::Bool)?
+                    b.append_values(&v.values, &v.valid)
+                        .map_err(|_| DataType::Bool)?
                 }
             }
             (Builder::Str(b), ColumnData::Str(v)) => {
