@@ -21,7 +21,7 @@ use parquet::arrow::ProjectionMask;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::basic::{Compression, Encoding, ZstdLevel};
 use parquet::file::metadata::KeyValue;
-use parquet::file::properties::WriterProperties;
+use parquet::file::properties::{EnabledStatistics, WriterProperties};
 use parquet::file::reader::{FileReader, SerializedFileReader};
 use parquet::schema::types::ColumnPath;
 use std::collections::BTreeMap;
@@ -351,8 +351,8 @@ fn open_writer(
 /// The writer properties of a table: zstd unless `compress` is false; float columns plain,
 /// without a dictionary (computed values rarely repeat, so the dictionary only costs hashing
 /// before it is abandoned: 15 % of the CPU time of a 20 000-sample simulate job, and 24 %
-/// larger files); a [`Storage::Series`] table's float columns uncompressed, its axis
-/// byte-stream-split.
+/// larger files); a [`Storage::Series`] table's float columns uncompressed and without
+/// statistics, its axis byte-stream-split, its `job_id` delta-encoded.
 fn properties(
     schema: &SchemaRef,
     storage: Storage,
@@ -377,9 +377,20 @@ fn properties(
             if f.name() == axis {
                 props = props.set_column_encoding(col(), Encoding::BYTE_STREAM_SPLIT);
             } else {
-                props = props.set_column_compression(col(), Compression::UNCOMPRESSED);
+                // no min/max either: a sampled state spans its range in every row group, so
+                // they would prune nothing
+                props = props
+                    .set_column_compression(col(), Compression::UNCOMPRESSED)
+                    .set_column_statistics_enabled(col(), EnabledStatistics::None);
             }
         }
+    }
+    if let Storage::Series { .. } = storage {
+        // one job id repeated over a job's samples: deltas of zero, no dictionary to hash into
+        let id = ColumnPath::from("job_id");
+        props = props
+            .set_column_dictionary_enabled(id.clone(), false)
+            .set_column_encoding(id, Encoding::DELTA_BINARY_PACKED);
     }
     props.build()
 }
