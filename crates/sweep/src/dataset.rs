@@ -1,4 +1,4 @@
-//! The on-disk dataset: a directory of zstd Parquet part files.
+//! The on-disk dataset: a directory of Parquet part files (zstd; encodings: docs/schema.md).
 //!
 //! ```text
 //! DIR/part-<start>-<end>.parquet          main rows of jobs start..end (end exclusive, 12 digits)
@@ -679,6 +679,110 @@ pub fn arrow_schema(path: &Path) -> Result<SchemaRef, DatasetError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::table::{Record, Rows, SideTable};
+    use parquet::basic::{Compression, Encoding};
+
+    crate::record! {
+        #[derive(Clone, Debug, PartialEq)]
+        struct Main {
+            a: Option<f64>,
+        }
+    }
+
+    crate::record! {
+        #[derive(Clone, Debug, PartialEq)]
+        struct Point {
+            t: f64,
+            v: f64,
+        }
+    }
+
+    const SERIES: SideTable<Point> = SideTable::series("series", "t");
+
+    /// (compression, encodings, has statistics) of each column of the first row group.
+    fn chunks(path: &Path) -> Vec<(String, Compression, Vec<Encoding>, bool)> {
+        let r = SerializedFileReader::new(File::open(path).unwrap()).unwrap();
+        let rg = r.metadata().row_group(0);
+        rg.columns()
+            .iter()
+            .map(|c| {
+                let enc = c.encodings().collect();
+                (
+                    c.column_path().string(),
+                    c.compression(),
+                    enc,
+                    c.statistics().is_some(),
+                )
+            })
+            .collect()
+    }
+
+    fn write(dir: &Path, jobs: u64, samples: usize) -> (PathBuf, PathBuf) {
+        let _ = std::fs::remove_dir_all(dir);
+        std::fs::create_dir_all(dir.join("series")).unwrap();
+        let meta = RunMeta {
+            pairs: vec![(keys::CONFIG_HASH, "h".into())],
+            row_group_rows: 1 << 17,
+        };
+        let mut w = PartWriter::new(dir, &Main::columns(), &[SERIES.spec()], meta, 1 << 20, 1e9);
+        for id in 0..jobs {
+            let mut main = Rows::of::<Main>();
+            main.push(&Main { a: Some(id as f64) });
+            let mut side = Rows::of::<Point>();
+            for k in 0..samples {
+                side.push(&Point {
+                    t: k as f64,
+                    v: (k as f64).sin(),
+                });
+            }
+            w.push(&JobOutput {
+                job_id: id,
+                main,
+                failed: false,
+                side: vec![side],
+            })
+            .unwrap();
+        }
+        w.close().unwrap();
+        let name = part_name(0, jobs);
+        (dir.join(&name), dir.join("series").join(&name))
+    }
+
+    #[test]
+    fn small_parts_are_uncompressed_series_keep_their_states_plain() {
+        let dir = std::env::temp_dir().join(format!("stickslip-storage-{}", std::process::id()));
+        // one job: the main part is small, the series large
+        let (main, series) = write(&dir, 1, 5000);
+        assert!(
+            chunks(&main)
+                .iter()
+                .all(|c| c.1 == Compression::UNCOMPRESSED)
+        );
+        let c = chunks(&series);
+        let by = |n: &str| c.iter().find(|c| c.0 == n).unwrap().clone();
+        let zstd = |c: &Compression| matches!(c, Compression::ZSTD(_));
+        let (id, t, v) = (by("job_id"), by("t"), by("v"));
+        assert!(
+            id.2.contains(&Encoding::DELTA_BINARY_PACKED) && id.3,
+            "{id:?}"
+        );
+        assert!(
+            zstd(&t.1) && t.2.contains(&Encoding::BYTE_STREAM_SPLIT) && t.3,
+            "{t:?}"
+        );
+        assert!(
+            v.1 == Compression::UNCOMPRESSED && v.2 == [Encoding::PLAIN] && !v.3,
+            "{v:?}"
+        );
+        // many jobs: the main part is compressed again
+        let (main, _) = write(&dir, SMALL_PART_ROWS as u64, 1);
+        assert!(
+            chunks(&main).iter().all(|c| zstd(&c.1)),
+            "{:?}",
+            chunks(&main)
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn union_and_missing_are_complementary() {
