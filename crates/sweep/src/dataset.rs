@@ -324,7 +324,7 @@ enum FileState {
         storage: Storage,
         row_group_rows: usize,
     },
-    Open(ArrowWriter<File>),
+    Open(Box<ArrowWriter<File>>),
     Poisoned,
 }
 
@@ -424,7 +424,7 @@ impl OpenFile {
             };
             let props = properties(&schema, storage, row_group_rows, !small);
             let w = ArrowWriter::try_new(file, schema, Some(props)).map_err(fmt_err(&self.tmp))?;
-            self.state = FileState::Open(w);
+            self.state = FileState::Open(Box::new(w));
         }
         match &mut self.state {
             FileState::Open(w) => Ok(w),
@@ -460,7 +460,7 @@ fn close_writer(
     let FileState::Open(writer) = f.state else {
         unreachable!("opened above")
     };
-    let file = writer.into_inner().map_err(fmt_err(&f.tmp))?;
+    let file = (*writer).into_inner().map_err(fmt_err(&f.tmp))?;
     file.sync_all().map_err(io("cannot sync", &f.tmp))?;
     drop(file);
     let dest = dir.join(part_name(start, end));
