@@ -1,4 +1,4 @@
-//! The on-disk dataset: a directory of zstd Parquet part files.
+//! The on-disk dataset: a directory of Parquet part files (zstd; encodings: docs/schema.md).
 //!
 //! ```text
 //! DIR/part-<start>-<end>.parquet          main rows of jobs start..end (end exclusive, 12 digits)
@@ -13,7 +13,7 @@
 //! metadata records the config, its hash, the version, the shard and the job range
 //! ([`keys`]); [`scan`] trusts a part only after reading that footer.
 
-use crate::table::{Column, JobOutput, RowBatcher, TableSpec, schema};
+use crate::table::{Column, JobOutput, RowBatcher, Storage, TableSpec, schema};
 use arrow::array::{Array, RecordBatch, StringArray};
 use arrow::datatypes::{DataType, SchemaRef};
 use parquet::arrow::ArrowWriter;
@@ -307,47 +307,144 @@ pub struct RunMeta {
     pub row_group_rows: usize,
 }
 
+/// Parts of fewer rows than this, written in one go, are stored uncompressed: zstd gains
+/// nothing on column chunks of a few values, and each compressed column chunk costs a zstd
+/// context (about 20 µs here, most of it the `cpuid` of its set-up; a one-job `simulate`
+/// process has 30 main-table columns).
+const SMALL_PART_ROWS: usize = 256;
+
+/// A job with at least this many rows of a table is handed to the Parquet writer at once.
+const LARGE_JOB_ROWS: usize = 4096;
+
+/// A part being written; its Parquet writer is made at the first batch, when the part's size
+/// (small, written at close, or not) is known.
 struct OpenFile {
     tmp: PathBuf,
-    writer: ArrowWriter<File>,
+    state: FileState,
+}
+
+enum FileState {
+    Pending {
+        file: File,
+        schema: SchemaRef,
+        storage: Storage,
+        row_group_rows: usize,
+    },
+    Open(Box<ArrowWriter<File>>),
+    Poisoned,
 }
 
 fn open_writer(
     dir: &Path,
     start: u64,
     schema: SchemaRef,
+    storage: Storage,
     meta: &RunMeta,
 ) -> Result<OpenFile, DatasetError> {
     let tmp = dir.join(tmp_name(start));
     let file = File::create(&tmp).map_err(io("cannot create", &tmp))?;
+    Ok(OpenFile {
+        tmp,
+        state: FileState::Pending {
+            file,
+            schema,
+            storage,
+            row_group_rows: meta.row_group_rows.max(1),
+        },
+    })
+}
+
+/// The writer properties of a table: zstd unless `compress` is false; float columns plain,
+/// without a dictionary (computed values rarely repeat, so the dictionary only costs hashing
+/// before it is abandoned: 15 % of the CPU time of a 20 000-sample simulate job, and 24 %
+/// larger files); a [`Storage::Series`] table's float columns uncompressed and without
+/// statistics, its axis byte-stream-split, its `job_id` delta-encoded.
+fn properties(
+    schema: &SchemaRef,
+    storage: Storage,
+    row_group_rows: usize,
+    compress: bool,
+) -> WriterProperties {
+    let zstd = Compression::ZSTD(ZstdLevel::default());
     let mut props = WriterProperties::builder()
-        .set_compression(Compression::ZSTD(ZstdLevel::default()))
-        .set_max_row_group_row_count(Some(meta.row_group_rows.max(1)));
-    // float columns plain, without a dictionary: computed values rarely repeat, so the
-    // dictionary only costs hashing before it is abandoned (15 % of the CPU time of a
-    // 20 000-sample simulate job, and 24 % larger files; docs/perf/integrator.md)
+        .set_compression(if compress {
+            zstd
+        } else {
+            Compression::UNCOMPRESSED
+        })
+        .set_max_row_group_row_count(Some(row_group_rows));
     for f in schema.fields() {
-        let col = ColumnPath::from(f.name().as_str());
-        if f.data_type() == &DataType::Float64 {
-            props = props.set_column_dictionary_enabled(col.clone(), false);
-        }
-        // job_id ascends: delta encoding stores it in a few bits per row whether the ids
-        // repeat (many rows per job) or not, where a dictionary hashed every row (the
-        // largest single cost of the writer on one-row jobs)
-        if f.name() == "job_id" {
-            props = props
-                .set_column_dictionary_enabled(col.clone(), false)
-                .set_column_encoding(col.clone(), Encoding::DELTA_BINARY_PACKED);
-        }
-        // free-text columns without min/max statistics: nobody prunes row groups by the
-        // lexical range of a message, and comparing every string cost 8 % of the writer
+        let col = || ColumnPath::from(f.name().as_str());
+        // free text without min/max statistics: nobody prunes row groups by the lexical
+        // range of a message, and comparing every string cost 8 % of the writer
         if f.name() == "message" {
-            props = props.set_column_statistics_enabled(col, EnabledStatistics::None);
+            props = props.set_column_statistics_enabled(col(), EnabledStatistics::None);
+        }
+        if f.data_type() != &DataType::Float64 {
+            continue;
+        }
+        props = props.set_column_dictionary_enabled(col(), false);
+        if let Storage::Series { axis } = storage {
+            if f.name() == axis {
+                props = props.set_column_encoding(col(), Encoding::BYTE_STREAM_SPLIT);
+            } else {
+                // no min/max either: a sampled state spans its range in every row group, so
+                // they would prune nothing
+                props = props
+                    .set_column_compression(col(), Compression::UNCOMPRESSED)
+                    .set_column_statistics_enabled(col(), EnabledStatistics::None);
+            }
         }
     }
-    let props = props.build();
-    let writer = ArrowWriter::try_new(file, schema, Some(props)).map_err(fmt_err(&tmp))?;
-    Ok(OpenFile { tmp, writer })
+    // job_id ascends: delta encoding stores it in a few bits per row whether the ids repeat
+    // (a job's samples) or not (one row per job), where a dictionary hashed every row (the
+    // largest single cost of the writer on one-row jobs)
+    let id = ColumnPath::from("job_id");
+    props = props
+        .set_column_dictionary_enabled(id.clone(), false)
+        .set_column_encoding(id, Encoding::DELTA_BINARY_PACKED);
+    props.build()
+}
+
+impl OpenFile {
+    /// Write a batch; `last`: the part ends with it.
+    fn write(
+        &mut self,
+        batch: Result<RecordBatch, arrow::error::ArrowError>,
+        last: bool,
+    ) -> Result<(), DatasetError> {
+        let batch = batch.map_err(|e| DatasetError::Format {
+            path: self.tmp.clone(),
+            message: e.to_string(),
+        })?;
+        let writer = self.writer(last && batch.num_rows() < SMALL_PART_ROWS)?;
+        writer.write(&batch).map_err(fmt_err(&self.tmp))
+    }
+
+    /// The Parquet writer, made now if it is not yet (`small`: uncompressed).
+    fn writer(&mut self, small: bool) -> Result<&mut ArrowWriter<File>, DatasetError> {
+        if let FileState::Pending { .. } = self.state {
+            let FileState::Pending {
+                file,
+                schema,
+                storage,
+                row_group_rows,
+            } = std::mem::replace(&mut self.state, FileState::Poisoned)
+            else {
+                unreachable!("matched above")
+            };
+            let props = properties(&schema, storage, row_group_rows, !small);
+            let w = ArrowWriter::try_new(file, schema, Some(props)).map_err(fmt_err(&self.tmp))?;
+            self.state = FileState::Open(Box::new(w));
+        }
+        match &mut self.state {
+            FileState::Open(w) => Ok(w),
+            _ => Err(DatasetError::Format {
+                path: self.tmp.clone(),
+                message: "the part's writer failed to open".into(),
+            }),
+        }
+    }
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -366,11 +463,15 @@ fn close_writer(
     kv.push((keys::ROWS, rows.to_string()));
     kv.push((keys::FAILED_JOBS, failed.to_string()));
     kv.push((keys::TABLE, table.to_string()));
+    // a part without rows: no column chunk to compress
+    let writer = f.writer(true)?;
     for (k, v) in kv {
-        f.writer
-            .append_key_value_metadata(KeyValue::new(k.to_string(), v));
+        writer.append_key_value_metadata(KeyValue::new(k.to_string(), v));
     }
-    let file = f.writer.into_inner().map_err(fmt_err(&f.tmp))?;
+    let FileState::Open(writer) = f.state else {
+        unreachable!("opened above")
+    };
+    let file = (*writer).into_inner().map_err(fmt_err(&f.tmp))?;
     file.sync_all().map_err(io("cannot sync", &f.tmp))?;
     drop(file);
     let dest = dir.join(part_name(start, end));
@@ -383,6 +484,7 @@ struct TableOut {
     dir: PathBuf,
     name: &'static str,
     columns: Vec<Column>,
+    storage: Storage,
 }
 
 /// Writes consecutive jobs into part files (the main table and every side table), rolling
@@ -431,6 +533,7 @@ impl PartWriter {
                 dir: dir.to_path_buf(),
                 name: "rows",
                 columns: columns.to_vec(),
+                storage: Storage::Compressed,
             },
             side: side
                 .iter()
@@ -438,6 +541,7 @@ impl PartWriter {
                     dir: dir.join(t.name),
                     name: t.name,
                     columns: t.columns.clone(),
+                    storage: t.storage,
                 })
                 .collect(),
             part_rows,
@@ -449,7 +553,7 @@ impl PartWriter {
 
     fn open(&self, t: &TableOut, start: u64) -> Result<OpenPart, DatasetError> {
         Ok(OpenPart {
-            file: open_writer(&t.dir, start, schema(&t.columns), &self.meta)?,
+            file: open_writer(&t.dir, start, schema(&t.columns), t.storage, &self.meta)?,
             batch: RowBatcher::new(&t.columns),
             rows: 0,
         })
@@ -501,8 +605,11 @@ impl PartWriter {
                     message,
                 })?;
             part.rows += rows.len() as u64;
-            if part.batch.len() >= rg.min(ENCODE_ROWS) {
-                write(&mut part.file, part.batch.finish())?;
+            // rows go to the Parquet encoder every ENCODE_ROWS, and a job's many rows (a time
+            // series) at once: the column buffers then stay short and are reused by the
+            // allocator, where buffers growing to a row group would be fresh pages each time
+            if part.batch.len() >= rg.min(ENCODE_ROWS) || rows.len() >= LARGE_JOB_ROWS {
+                part.file.write(part.batch.finish(), false)?;
             }
         }
         if !out.is_ok() {
@@ -522,7 +629,7 @@ impl PartWriter {
         };
         for (mut part, t) in c.side.into_iter().zip(&self.side) {
             if !part.batch.is_empty() {
-                write(&mut part.file, part.batch.finish())?;
+                part.file.write(part.batch.finish(), true)?;
             }
             close_writer(
                 part.file, &t.dir, c.start, c.next, part.rows, 0, t.name, &self.meta,
@@ -530,7 +637,7 @@ impl PartWriter {
         }
         let mut main = c.main;
         if !main.batch.is_empty() {
-            write(&mut main.file, main.batch.finish())?;
+            main.file.write(main.batch.finish(), true)?;
         }
         let p = close_writer(
             main.file,
@@ -545,17 +652,6 @@ impl PartWriter {
         self.written.push(p);
         Ok(())
     }
-}
-
-fn write(
-    f: &mut OpenFile,
-    batch: Result<RecordBatch, arrow::error::ArrowError>,
-) -> Result<(), DatasetError> {
-    let batch = batch.map_err(|e| DatasetError::Format {
-        path: f.tmp.clone(),
-        message: e.to_string(),
-    })?;
-    f.writer.write(&batch).map_err(fmt_err(&f.tmp))
 }
 
 /// Count the values of the `status` column over the parts.
@@ -594,6 +690,110 @@ pub fn arrow_schema(path: &Path) -> Result<SchemaRef, DatasetError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::table::{Record, Rows, SideTable};
+    use parquet::basic::{Compression, Encoding};
+
+    crate::record! {
+        #[derive(Clone, Debug, PartialEq)]
+        struct Main {
+            a: Option<f64>,
+        }
+    }
+
+    crate::record! {
+        #[derive(Clone, Debug, PartialEq)]
+        struct Point {
+            t: f64,
+            v: f64,
+        }
+    }
+
+    const SERIES: SideTable<Point> = SideTable::series("series", "t");
+
+    /// (compression, encodings, has statistics) of each column of the first row group.
+    fn chunks(path: &Path) -> Vec<(String, Compression, Vec<Encoding>, bool)> {
+        let r = SerializedFileReader::new(File::open(path).unwrap()).unwrap();
+        let rg = r.metadata().row_group(0);
+        rg.columns()
+            .iter()
+            .map(|c| {
+                let enc = c.encodings().collect();
+                (
+                    c.column_path().string(),
+                    c.compression(),
+                    enc,
+                    c.statistics().is_some(),
+                )
+            })
+            .collect()
+    }
+
+    fn write(dir: &Path, jobs: u64, samples: usize) -> (PathBuf, PathBuf) {
+        let _ = std::fs::remove_dir_all(dir);
+        std::fs::create_dir_all(dir.join("series")).unwrap();
+        let meta = RunMeta {
+            pairs: vec![(keys::CONFIG_HASH, "h".into())],
+            row_group_rows: 1 << 17,
+        };
+        let mut w = PartWriter::new(dir, &Main::columns(), &[SERIES.spec()], meta, 1 << 20, 1e9);
+        for id in 0..jobs {
+            let mut main = Rows::of::<Main>();
+            main.push(&Main { a: Some(id as f64) });
+            let mut side = Rows::of::<Point>();
+            for k in 0..samples {
+                side.push(&Point {
+                    t: k as f64,
+                    v: (k as f64).sin(),
+                });
+            }
+            w.push(&JobOutput {
+                job_id: id,
+                main,
+                failed: false,
+                side: vec![side],
+            })
+            .unwrap();
+        }
+        w.close().unwrap();
+        let name = part_name(0, jobs);
+        (dir.join(&name), dir.join("series").join(&name))
+    }
+
+    #[test]
+    fn small_parts_are_uncompressed_series_keep_their_states_plain() {
+        let dir = std::env::temp_dir().join(format!("stickslip-storage-{}", std::process::id()));
+        // one job: the main part is small, the series large
+        let (main, series) = write(&dir, 1, 5000);
+        assert!(
+            chunks(&main)
+                .iter()
+                .all(|c| c.1 == Compression::UNCOMPRESSED)
+        );
+        let c = chunks(&series);
+        let by = |n: &str| c.iter().find(|c| c.0 == n).unwrap().clone();
+        let zstd = |c: &Compression| matches!(c, Compression::ZSTD(_));
+        let (id, t, v) = (by("job_id"), by("t"), by("v"));
+        assert!(
+            id.2.contains(&Encoding::DELTA_BINARY_PACKED) && id.3,
+            "{id:?}"
+        );
+        assert!(
+            zstd(&t.1) && t.2.contains(&Encoding::BYTE_STREAM_SPLIT) && t.3,
+            "{t:?}"
+        );
+        assert!(
+            v.1 == Compression::UNCOMPRESSED && v.2 == [Encoding::PLAIN] && !v.3,
+            "{v:?}"
+        );
+        // many jobs: the main part is compressed again
+        let (main, _) = write(&dir, SMALL_PART_ROWS as u64, 1);
+        assert!(
+            chunks(&main).iter().all(|c| zstd(&c.1)),
+            "{:?}",
+            chunks(&main)
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn union_and_missing_are_complementary() {
