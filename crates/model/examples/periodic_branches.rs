@@ -54,7 +54,7 @@ fn main() {
                     );
                     for sp in &b.branch.special {
                         println!(
-                            "  {} at vb = {:.10} (refined {}, residual {:.1e}, T {:.6}, multiplier {:.6})",
+                            "  {} at vb = {:.12} (refined {}, residual {:.1e}, T {:.6}, multiplier {:.6})",
                             sp.kind.as_str(),
                             sp.param,
                             sp.refined,

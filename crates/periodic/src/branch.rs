@@ -244,6 +244,9 @@ pub(crate) struct Corrector<'p, P: Problem + ?Sized> {
     pub lay: Layout,
     scratch: Scratch,
     entries: Vec<Entry>,
+    /// the point (and mesh) of `entries`, so that the multipliers at the point just corrected
+    /// reuse its Jacobian
+    entries_at: Option<(Vec<f64>, Mesh)>,
     pub triplets: Vec<(u32, u32, f64)>,
     res: Vec<f64>,
     pub solver: SparseSolver,
@@ -268,6 +271,7 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
             mesh,
             lay,
             entries: Vec::new(),
+            entries_at: None,
             triplets: Vec::new(),
             res: vec![0.0; lay.n_profile],
             solver: SparseSolver::default(),
@@ -338,6 +342,7 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
                 what: "the period left (0, ∞)".into(),
             },
         })?;
+        self.note_entries(jac, y);
         full.clear();
         full.extend_from_slice(&self.res);
         let phase: f64 = prow.iter().zip(&y[..np]).map(|(a, b)| a * b).sum::<f64>() - pref;
@@ -402,17 +407,28 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
         Ok(())
     }
 
+    /// Factorise the sparse system of the last [`Corrector::system`] with the Jacobian.
+    pub fn factor(&mut self) -> Result<(), PeriodicError> {
+        let na = self.n_aug();
+        self.solver
+            .factor(na, &self.triplets)
+            .map_err(|_| PeriodicError::Singular)
+    }
+
     /// Size of the sparse system: the unknowns plus the two chains of partial sums.
     pub fn n_aug(&self) -> usize {
         self.lay.n() + 2 * self.mesh.intervals()
     }
 
-    /// Newton on `F(y) = 0` from `y`. Returns the iterations and the final residual.
+    /// Newton on `F(y) = 0` from `y`, the Jacobian factorised at the first two iterates only
+    /// (later steps reuse the second factorisation: a chord step that close to the solution
+    /// contracts like a Newton step; if one contracts by less than a factor 4 the Jacobian is
+    /// factorised anew). Returns the iterations and the final residual.
     ///
     /// Converged when the step is below [`Options::tol`] (relative) or when quadratic
     /// convergence (`δ_{k+1} ≈ δ_k³/δ_{k−1}²`, with `δ_k ≤ δ_{k−1}/10`) puts the next step a
     /// hundred times below it, and the residual at the new point is below it. The second case
-    /// saves the factorisation that would only confirm convergence; it is still counted in the
+    /// saves the step that would only confirm convergence; it is still counted in the
     /// returned iterations (the step control sees the same counts either way), not in the
     /// factorisation count `iterations`. The Jacobian at the final point is left in `triplets`
     /// for [`Corrector::tangent`].
@@ -423,18 +439,31 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
         pref: f64,
         extra: &Extra,
     ) -> Result<(usize, f64), PeriodicError> {
+        const FACTORISED: usize = 2;
         let n = self.lay.n();
         let na = self.n_aug();
         let mut full = Vec::with_capacity(n);
         let mut step = vec![0.0; na];
         let mut prev_step = f64::INFINITY;
+        let mut lus = 0;
+        // whether `full` (and `triplets`) are already those at `y`
+        let mut have = false;
+        let mut refactor = false;
         for it in 1..=self.max_newton {
-            self.system(y, prow, pref, extra, true, &mut full)?;
-            self.solver
-                .factor(na, &self.triplets)
-                .map_err(|_| PeriodicError::Singular)?;
+            if lus < FACTORISED || refactor {
+                if !have {
+                    self.system(y, prow, pref, extra, true, &mut full)?;
+                }
+                self.factor()?;
+                self.iterations += 1;
+                lus += 1;
+            } else if !have {
+                self.system(y, prow, pref, extra, false, &mut full)?;
+            }
+            let chord = !(lus <= FACTORISED && (it <= FACTORISED || refactor));
+            refactor = false;
+            have = false;
             step[n..].fill(0.0);
-            self.iterations += 1;
             for (s, f) in step.iter_mut().zip(&full) {
                 *s = -f;
             }
@@ -451,9 +480,11 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
             let next = smax * (smax / prev_step).powi(2);
             let small = smax <= tol;
             let quadratic = smax <= 0.1 * prev_step && next <= 0.01 * tol;
+            let slow = chord && smax > 0.25 * prev_step;
             prev_step = smax;
             if small || quadratic {
                 self.system(y, prow, pref, extra, true, &mut full)?;
+                have = true;
                 let r = full.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                 if r <= tol {
                     return Ok((if small { it } else { it + 1 }, r));
@@ -462,6 +493,13 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
             if smax > 1e6 * (1.0 + ymax) {
                 break;
             }
+            if slow {
+                if !have {
+                    self.system(y, prow, pref, extra, true, &mut full)?;
+                    have = true;
+                }
+                refactor = true;
+            }
         }
         Err(PeriodicError::NoConvergence {
             what: format!("Newton within {} iterations", self.max_newton),
@@ -469,9 +507,10 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
     }
 
     /// The unit tangent at the last point, oriented along `prev` (rows: `F'` and
-    /// `⟨W prev, ·⟩ = 1`). The factorisation may be of the Jacobian one Newton step before the
-    /// point (see [`Corrector::newton`]); two steps of iterative refinement against the
-    /// Jacobian at the point (`triplets`) make the tangent that of the point.
+    /// `⟨W prev, ·⟩ = 1`). The factorisation may be of the Jacobian at the start of the
+    /// (chord) Newton iteration (see [`Corrector::newton`]); iterative refinement against the
+    /// Jacobian at the point (`triplets`), until the correction falls below 1e-13 of the
+    /// solution or stops contracting, makes the tangent that of the point.
     fn tangent(&self, prev: &[f64]) -> Result<Vec<f64>, PeriodicError> {
         let n = self.lay.n();
         let na = self.n_aug();
@@ -480,7 +519,8 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
         let mut v = e.clone();
         self.solver.solve_vec(&mut v);
         let mut r = vec![0.0; na];
-        for _ in 0..2 {
+        let mut last = f64::INFINITY;
+        for _ in 0..12 {
             r.copy_from_slice(&e);
             for &(i, j, a) in &self.triplets {
                 r[i as usize] -= a * v[j as usize];
@@ -489,6 +529,12 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
             for (x, d) in v.iter_mut().zip(&r) {
                 *x += d;
             }
+            let dmax = r.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let vmax = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            if !(dmax > 1e-13 * vmax && dmax < 0.5 * last) {
+                break;
+            }
+            last = dmax;
         }
         v.truncate(n);
         if v.iter().any(|x| !x.is_finite()) {
@@ -507,10 +553,35 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
         v.iter().zip(&self.w).map(|(a, w)| a * w).collect()
     }
 
-    /// Floquet multipliers at `y` (assembles the Jacobian with wrap counts).
+    /// After an assembly at `y` (with the Jacobian when `jac`): remember where `entries` are.
+    fn note_entries(&mut self, jac: bool, y: &[f64]) {
+        if !jac {
+            return;
+        }
+        match &mut self.entries_at {
+            Some((v, mesh)) => {
+                v.clear();
+                v.extend_from_slice(y);
+                if *mesh != self.mesh {
+                    *mesh = self.mesh.clone();
+                }
+            }
+            None => self.entries_at = Some((y.to_vec(), self.mesh.clone())),
+        }
+    }
+
+    /// Floquet multipliers at `y` (the Jacobian with wrap counts: the last assembled one when
+    /// it is at `y` on the current mesh, else assembled here).
     pub fn floquet(&mut self, y: &[f64]) -> Option<Floquet> {
         let lay = self.lay;
         let np = lay.n_profile;
+        if let Some((v, mesh)) = &self.entries_at
+            && v.as_slice() == y
+            && *mesh == self.mesh
+        {
+            return from_entries(&self.mesh, lay.d, &self.entries);
+        }
+        self.entries_at = None;
         assemble(
             self.prob,
             &self.mesh,

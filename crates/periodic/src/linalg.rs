@@ -36,6 +36,8 @@ pub(crate) struct SparseSolver {
     factored: bool,
     /// scratch of the numeric factorisation
     mem: Option<MemBuffer>,
+    /// scratch of a one-column solve
+    solve_mem: std::cell::RefCell<Option<MemBuffer>>,
     /// symbolic factorisations computed (statistics)
     pub symbolic_count: usize,
 }
@@ -125,6 +127,8 @@ impl SparseSolver {
         self.symbolic_count += 1;
         let req = symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default());
         self.mem = Some(MemBuffer::try_new(req).map_err(|_| Singular)?);
+        let req = symbolic.solve_in_place_scratch::<f64>(1, Par::Seq);
+        *self.solve_mem.borrow_mut() = Some(MemBuffer::try_new(req).map_err(|_| Singular)?);
         self.symbolic = Some(symbolic);
         Ok(())
     }
@@ -165,10 +169,15 @@ impl SparseSolver {
 
     /// Solve `A x = b` for one right-hand side, in place.
     pub fn solve_vec(&self, b: &mut [f64]) {
-        let mut m = Mat::from_fn(b.len(), 1, |i, _| b[i]);
-        self.solve_in_place(&mut m);
-        for (i, v) in b.iter_mut().enumerate() {
-            *v = m[(i, 0)];
-        }
+        let Some(lu) = self.lu() else {
+            return;
+        };
+        let mut mem = self.solve_mem.borrow_mut();
+        let Some(mem) = mem.as_mut() else {
+            return;
+        };
+        let n = b.len();
+        let x = faer::MatMut::from_column_major_slice_mut(b, n, 1);
+        lu.solve_in_place_with_conj(Conj::No, x, Par::Seq, MemStack::new(mem));
     }
 }
