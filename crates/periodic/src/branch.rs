@@ -420,10 +420,11 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
         self.lay.n() + 2 * self.mesh.intervals()
     }
 
-    /// Newton on `F(y) = 0` from `y`, the Jacobian factorised at the first two iterates only
-    /// (later steps reuse the second factorisation: a chord step that close to the solution
-    /// contracts like a Newton step; if one contracts by less than a factor 4 the Jacobian is
-    /// factorised anew). Returns the iterations and the final residual.
+    /// Newton on `F(y) = 0` from `y`, the Jacobian factorised at the first two iterates only:
+    /// later steps reuse the last factorisation (a chord step that close to the solution
+    /// contracts like a Newton step), and whenever a step after the second factorisation
+    /// contracts by less than a factor 4 the Jacobian is factorised anew at the new iterate.
+    /// Returns the iterations and the final residual.
     ///
     /// Converged when the step is below [`Options::tol`] (relative) or when quadratic
     /// convergence (`δ_{k+1} ≈ δ_k³/δ_{k−1}²`, with `δ_k ≤ δ_{k−1}/10`) puts the next step a
@@ -460,7 +461,9 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
             } else if !have {
                 self.system(y, prow, pref, extra, false, &mut full)?;
             }
-            let chord = !(lus <= FACTORISED && (it <= FACTORISED || refactor));
+            // a step after the second factorisation (a chord step, or a Newton step after a
+            // slow one)
+            let late = !(lus <= FACTORISED && (it <= FACTORISED || refactor));
             refactor = false;
             have = false;
             step[n..].fill(0.0);
@@ -480,7 +483,7 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
             let next = smax * (smax / prev_step).powi(2);
             let small = smax <= tol;
             let quadratic = smax <= 0.1 * prev_step && next <= 0.01 * tol;
-            let slow = chord && smax > 0.25 * prev_step;
+            let slow = late && smax > 0.25 * prev_step;
             prev_step = smax;
             if small || quadratic {
                 self.system(y, prow, pref, extra, true, &mut full)?;
