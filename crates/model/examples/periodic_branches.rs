@@ -1,5 +1,6 @@
 //! Upper-Hopf branches of periodic orbits for the paper's gains at t1 = 0.75, with timing:
-//! `cargo run --release -p model --example periodic_branches -- [smoothing] [intervals] [kc1 ...]`.
+//! `cargo run --release -p model --example periodic_branches -- [smoothing] [intervals] [kc1 ...]`
+//! (`MAX_POINTS=N` in the environment stops each branch after `N` points).
 
 use model::Params;
 use model::periodic_orbit::{PeriodicOrbitOptions, Start, periodic_orbit_branches};
@@ -25,7 +26,10 @@ fn main() {
             smoothing: eps,
             numerics: periodic::Options {
                 intervals,
-                max_points: 2000,
+                max_points: std::env::var("MAX_POINTS")
+                    .ok()
+                    .and_then(|s| s.parse().ok())
+                    .unwrap_or(2000),
                 ..Default::default()
             },
             ..Default::default()
