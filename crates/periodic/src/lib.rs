@@ -10,7 +10,8 @@
 //!   Engelborghs, Luzyanina, in 't Hout & Roose 2000, SIAM J. Sci. Comput. 22, 1593–1609);
 //! * [`correct`] — Newton at a fixed parameter; [`continue_from_hopf`] / [`continue_orbit`] —
 //!   pseudo-arclength continuation in `p` with the exact sparse Jacobian (faer's sparse LU,
-//!   symbolic factorisation reused while the pattern is unchanged);
+//!   symbolic factorisation reused while the pattern is unchanged, its column order across
+//!   pattern changes; Newton factorises at its first two iterates and reuses the second LU);
 //! * [`floquet`](crate::floquet()) — Floquet multipliers from the same collocation Jacobian
 //!   (the discretised monodromy operator);
 //! * special points along a branch: folds, period doublings, tori, the arrival at a Hopf
