@@ -115,6 +115,46 @@ fn sigterm_saves_the_computed_rows_and_resume_completes_them() {
     assert_eq!(read(&cut).rows, expected.rows);
 }
 
+/// The same for a light kind, whose writer runs jobs itself (`--threads 1`: only the writer;
+/// `--threads 2`: the writer and one worker): 10^5 eigen jobs of ~10 µs, SIGTERM mid-run, a
+/// prefix saved, `--resume` gives the uninterrupted rows.
+#[test]
+fn sigterm_saves_the_rows_of_a_light_kind_whose_writer_runs_jobs() {
+    let d = scratch("sigterm-light");
+    let cfg = write_config(
+        &d,
+        "e.toml",
+        "kind = \"eigen\"\n[grid]\nkc1 = { linspace = [0, 10, 200] }\n\
+         t1 = { linspace = [0.1, 4, 500] }\n",
+    );
+    let c = cfg.to_str().unwrap();
+    let whole = d.join("whole");
+    let o = stickslip(&["run", c, "--out", whole.to_str().unwrap(), "-q"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let expected = read(&whole);
+    assert_eq!(expected.rows.len(), 100_000);
+    for threads in ["1", "2"] {
+        let cut = d.join(format!("cut{threads}"));
+        let cut_s = cut.to_str().unwrap();
+        let child = spawn(&["run", c, "--out", cut_s, "--threads", threads]);
+        wait_for("the lock", || lock_held(&cut));
+        std::thread::sleep(Duration::from_millis(200));
+        signal(&child, "-TERM");
+        let (status, msg) = finish(child);
+        if status != Some(0) {
+            assert_eq!(status, Some(143), "{msg}");
+            let saved = saved_jobs(&msg);
+            assert!((1..100_000).contains(&saved), "{msg}");
+            assert_eq!(read(&cut).rows.len() as u64, saved, "{msg}");
+            // ~10 µs jobs: nothing can still be running when the 5 s grace period ends
+            assert!(!msg.contains("grace period"), "{msg}");
+        }
+        let o = stickslip(&["run", c, "--out", cut_s, "--resume", "-q"]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        assert_eq!(read(&cut).rows, expected.rows, "threads {threads}");
+    }
+}
+
 /// A second run of the same shard into the same directory is refused cleanly while the first
 /// runs; another shard of the same count runs concurrently; after the first ends, the shard
 /// can be resumed.

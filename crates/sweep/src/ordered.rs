@@ -361,10 +361,12 @@ fn consume<T, E>(
             let handed_out = shared.state.lock().map(|s| s.0).unwrap_or(delivered);
             let deliverable = cut_at.map_or(handed_out, |c| c.min(handed_out));
             // Everything started has been delivered, or the grace period is over.
+            // (Positions past a cut are missing, not abandoned: they cannot be delivered and
+            // are not waited for.)
             if delivered >= deliverable || Instant::now() >= d {
                 return Ok(Outcome::Stopped {
                     delivered,
-                    abandoned: handed_out.saturating_sub(delivered),
+                    abandoned: deliverable.saturating_sub(delivered),
                 });
             }
         }
@@ -403,9 +405,10 @@ fn consume<T, E>(
                 // Every worker has returned and the consumer has nothing left to run: only a
                 // stop makes that happen before the end.
                 let handed_out = shared.state.lock().map(|s| s.0).unwrap_or(delivered);
+                let deliverable = cut_at.map_or(handed_out, |c| c.min(handed_out));
                 return Ok(Outcome::Stopped {
                     delivered,
-                    abandoned: handed_out.saturating_sub(delivered),
+                    abandoned: deliverable.saturating_sub(delivered),
                 });
             }
         }
@@ -657,8 +660,9 @@ mod tests {
             out,
             Outcome::Stopped {
                 delivered: 4,
-                abandoned: 60
-            }
+                abandoned: 0
+            },
+            "the 60 jobs after the cut were never run: missing, not abandoned"
         );
         assert_eq!(got, vec![0, 1, 2, 3]);
     }
