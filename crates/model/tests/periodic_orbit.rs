@@ -22,14 +22,13 @@ fn paper(kc1: f64) -> Params {
 }
 
 /// The upper branch of `kc1` in `range`, exact law (`ε = 0`), a mesh of `intervals`.
+/// The continuation's default largest step.
+fn default_step_max() -> f64 {
+    periodic::Options::default().step_max
+}
+
 fn upper_branch(kc1: f64, range: (f64, f64), intervals: usize, max_points: usize) -> LuGreBranch {
-    upper_branch_with(
-        kc1,
-        range,
-        intervals,
-        max_points,
-        periodic::Options::default().step_max,
-    )
+    upper_branch_with(kc1, range, intervals, max_points, default_step_max())
 }
 
 fn upper_branch_with(
@@ -141,13 +140,7 @@ fn stable_pure_slip_orbits_match_simulations_at(
     range: (f64, f64),
     max_points: usize,
 ) {
-    let b = upper_branch_at(
-        base,
-        range,
-        40,
-        max_points,
-        periodic::Options::default().step_max,
-    );
+    let b = upper_branch_at(base, range, 40, max_points, default_step_max());
     let mut checked = 0;
     for (s, pt) in b
         .points
@@ -245,13 +238,7 @@ fn multipliers_match_the_monodromy_at(
     n: usize,
     min_modulus: f64,
 ) {
-    let b = upper_branch_at(
-        base,
-        range,
-        40,
-        max_points,
-        periodic::Options::default().step_max,
-    );
+    let b = upper_branch_at(base, range, 40, max_points, default_step_max());
     let pt = b
         .branch
         .points
