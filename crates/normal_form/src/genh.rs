@@ -598,6 +598,18 @@ mod tests {
     }
 
     impl<S> NearIdentity<S> {
+        /// `I + DQ(y)`, row-major.
+        fn jacobian<T: Scalar>(&self, y: &[T]) -> [T; 4] {
+            let [al, be, de, ep] = self.c;
+            let den = y[0] + 1.0;
+            [
+                y[1] * al - y[1] * y[1] / (den * den) * be + 1.0,
+                y[0] * al + y[1] * 2.0 / den * be,
+                (y[0].exp() - 1.0) * de + y[1] * y[1] * ep,
+                y[0] * y[1] * (2.0 * ep) + 1.0,
+            ]
+        }
+
         fn q<T: Scalar>(&self, y: &[T]) -> [T; 2] {
             let [al, be, de, ep] = self.c;
             [
@@ -615,7 +627,6 @@ mod tests {
             self.inner.delays()
         }
         fn rhs_generic<T: Scalar>(&self, y: &[T], yd: &[T], dy: &mut [T]) {
-            let [al, be, de, ep] = self.c;
             let q = self.q(y);
             let x = [y[0] + q[0], y[1] + q[1]];
             let xd: Vec<T> = if yd.is_empty() {
@@ -626,11 +637,7 @@ mod tests {
             };
             let mut f = [T::cst(0.0); 2];
             self.inner.rhs_generic(&x, &xd, &mut f);
-            let den = y[0] + 1.0;
-            let m00 = y[1] * al - y[1] * y[1] / (den * den) * be + 1.0;
-            let m01 = y[0] * al + y[1] * 2.0 / den * be;
-            let m10 = (y[0].exp() - 1.0) * de + y[1] * y[1] * ep;
-            let m11 = y[0] * y[1] * (2.0 * ep) + 1.0;
+            let [m00, m01, m10, m11] = self.jacobian(y);
             let det = m00 * m11 - m01 * m10;
             dy[0] = (m11 * f[0] - m01 * f[1]) / det;
             dy[1] = (m00 * f[1] - m10 * f[0]) / det;
@@ -852,6 +859,10 @@ mod tests {
             // h and h/2, Richardson-extrapolated: truncation ~h⁴, far above rounding)
             let r = Rotor::with_hopf(vec![tau], w, cplx(&v[0..2]), gs(&v[2..14]));
             let sys = AutoDiff(NearIdentity { inner: r, c: [q[0], q[1], q[2], q[3]] });
+            // away from where the change of coordinates folds (det(I + DQ) → 0 makes the
+            // fifth derivatives ~ 1/det⁶ and the differences' h⁴ term ~ (h/det)⁴ of them)
+            let m = sys.0.jacobian(&y[0..2]);
+            prop_assume!((m[0] * m[3] - m[1] * m[2]).abs() > 0.3);
             let u: Vec<Vec<C>> = (0..5).map(|k| (0..4).map(|j| C::new(dirs[4 * k + j], 0.0)).collect()).collect();
             for k in [4usize, 5] {
                 let dirs: Vec<&[C]> = u[..k].iter().map(|v| v.as_slice()).collect();
