@@ -282,6 +282,18 @@ fn bad_configs_exit_2_naming_the_line() {
             "fold_curve.hopf_samples",
             "[2, 10000]",
         ),
+        (
+            "kind = \"fold_curve\"\n[fold_curve]\nstep = 0.02\ncurve_step_max = 0.01\n",
+            4,
+            "fold_curve.curve_step_max",
+            "≥ `step` (0.02)",
+        ),
+        (
+            "kind = \"periodic_orbit\"\n[periodic_orbit]\nparam = \"vb\"\nrange = [0.05, 0.6]\npredictor_target = 0\n",
+            5,
+            "periodic_orbit.predictor_target",
+            "> 0",
+        ),
         ("kind = \"eigen\"\n[grid\nkc1 = 1\n", 2, "<toml>", ""),
     ];
     for (k, (text, line, path, words)) in cases.iter().enumerate() {

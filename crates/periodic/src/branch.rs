@@ -1,7 +1,8 @@
 //! Newton correction of one periodic solution and pseudo-arclength continuation of a branch:
-//! tangent predictor, Newton corrector (relative tolerance on the step and on the residual),
-//! step control from the Newton count and the angle between successive tangents, halving on
-//! failure; Floquet multipliers at every point; folds, period doublings, tori and the arrival
+//! tangent predictor, Newton corrector (relative tolerance on the step and on the residual;
+//! one factorisation per point, chord steps from it), step control from the distance between
+//! the prediction and the corrected point and from the angle between successive tangents,
+//! halving on failure; Floquet multipliers at every point; folds, period doublings, tori and the arrival
 //! at a Hopf point detected between points, folds and period doublings refined as roots of
 //! test functions along the branch (the parameter component of the exact tangent; the real
 //! multiplier nearest −1) by the Illinois method in the arclength.
@@ -420,27 +421,28 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
         self.lay.n() + 2 * self.mesh.intervals()
     }
 
-    /// Newton on `F(y) = 0` from `y`, the Jacobian factorised at the first two iterates only:
-    /// later steps reuse the last factorisation (a chord step that close to the solution
-    /// contracts like a Newton step), and whenever a step after the second factorisation
-    /// contracts by less than a factor 4 the Jacobian is factorised anew at the new iterate.
-    /// Returns the iterations and the final residual.
+    /// Newton on `F(y) = 0` from `y`, the Jacobian factorised at the first `factorised`
+    /// iterates only: later steps reuse the last factorisation (chord steps), and whenever
+    /// such a step contracts by less than a factor 4 the Jacobian is factorised anew at the
+    /// new iterate. A continuation step starts at a tangent prediction close enough for
+    /// chord steps from its one factorisation (`factorised = 1`; the step control keeps the
+    /// prediction error at [`Options::predictor_target`]); a correction from a guess
+    /// factorises at its first two iterates. Returns the iterations and the final residual.
     ///
     /// Converged when the step is below [`Options::tol`] (relative) or when quadratic
     /// convergence (`δ_{k+1} ≈ δ_k³/δ_{k−1}²`, with `δ_k ≤ δ_{k−1}/10`) puts the next step a
     /// hundred times below it, and the residual at the new point is below it. The second case
     /// saves the step that would only confirm convergence; it is still counted in the
-    /// returned iterations (the step control sees the same counts either way), not in the
-    /// factorisation count `iterations`. The Jacobian at the final point is left in `triplets`
-    /// for [`Corrector::tangent`].
+    /// returned iterations, not in the factorisation count `iterations`. The Jacobian at the
+    /// final point is left in `triplets` for [`Corrector::tangent`].
     fn newton(
         &mut self,
         y: &mut [f64],
         prow: &[f64],
         pref: f64,
         extra: &Extra,
+        factorised: usize,
     ) -> Result<(usize, f64), PeriodicError> {
-        const FACTORISED: usize = 2;
         let n = self.lay.n();
         let na = self.n_aug();
         let mut full = Vec::with_capacity(n);
@@ -451,7 +453,7 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
         let mut have = false;
         let mut refactor = false;
         for it in 1..=self.max_newton {
-            if lus < FACTORISED || refactor {
+            if lus < factorised || refactor {
                 if !have {
                     self.system(y, prow, pref, extra, true, &mut full)?;
                 }
@@ -461,9 +463,9 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
             } else if !have {
                 self.system(y, prow, pref, extra, false, &mut full)?;
             }
-            // a step after the second factorisation (a chord step, or a Newton step after a
-            // slow one)
-            let late = !(lus <= FACTORISED && (it <= FACTORISED || refactor));
+            // a step after the last planned factorisation (a chord step, or a Newton step after
+            // a slow one)
+            let late = !(lus <= factorised && (it <= factorised || refactor));
             refactor = false;
             have = false;
             step[n..].fill(0.0);
@@ -626,6 +628,7 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
                 wv: &wv,
                 y0: &ypred,
             },
+            1,
         )?;
         let t = self.tangent(v)?;
         Ok((y, t, it))
@@ -660,6 +663,9 @@ pub(crate) fn check_options(opts: &Options) -> Result<(), PeriodicError> {
     }
     if !(opts.step.is_finite() && opts.step >= opts.step_min && opts.step <= opts.step_max) {
         return bad("step", opts.step, "in [step_min, step_max]");
+    }
+    if !(opts.predictor_target.is_finite() && opts.predictor_target > 0.0) {
+        return bad("predictor_target", opts.predictor_target, "finite and > 0");
     }
     if !(opts.max_angle.is_finite() && opts.max_angle > 0.0) {
         return bad("max_angle", opts.max_angle, "finite and > 0");
@@ -742,7 +748,7 @@ pub fn correct<P: Problem + ?Sized>(
     let mut c = Corrector::new(prob, guess.mesh.clone(), opts);
     let mut y = guess.to_vec();
     let (prow, pref) = c.phase(&y);
-    let (iterations, residual) = c.newton(&mut y, &prow, pref, &Extra::FixParam(guess.param))?;
+    let (iterations, residual) = c.newton(&mut y, &prow, pref, &Extra::FixParam(guess.param), 2)?;
     Ok(Corrected {
         orbit: guess.with(&y),
         iterations,
@@ -839,7 +845,13 @@ pub fn continue_from_hopf<P: Problem + ?Sized>(
     let wv = c.weighted(&v0);
     let (prow, pref) = c.phase(&y0);
     let mut y = y0.clone();
-    let (it, _) = c.newton(&mut y, &prow, pref, &Extra::Arclength { wv: &wv, y0: &y0 })?;
+    let (it, _) = c.newton(
+        &mut y,
+        &prow,
+        pref,
+        &Extra::Arclength { wv: &wv, y0: &y0 },
+        2,
+    )?;
     let t = c.tangent(&v0)?;
     run(c, guess.with(&y), y, t, it, opts)
 }
@@ -956,6 +968,7 @@ fn run<P: Problem + ?Sized>(
             h *= 0.5;
             continue;
         }
+        let e = predictor_distance(&c, &y, &v, h, &yn);
         let p = par(&yn);
         if p < opts.range.0 || p > opts.range.1 {
             break EndReason::LeftRange { param: p };
@@ -1042,7 +1055,7 @@ fn run<P: Problem + ?Sized>(
             });
             break EndReason::Hopf { param: ph };
         }
-        h = next_step(h, it, angle, opts);
+        h = next_step(h, e, angle, opts);
     };
     stats.newton_iterations = c.iterations;
     stats.symbolic_factorisations = c.solver.symbolic_count;
@@ -1054,9 +1067,29 @@ fn run<P: Problem + ?Sized>(
     })
 }
 
-/// The next step from the Newton count and the tangent angle of the accepted one: ×1.5 (up
-/// to `step_max`) after an easy step, ×0.6 (down to `step_min`) after a hard one.
-pub(crate) fn next_step(h: f64, it: usize, angle: f64, opts: &Options) -> f64 {
+/// The weighted distance `‖y − (y0 + h v)‖_W` of a corrected point `y` from its tangent
+/// prediction.
+pub(crate) fn predictor_distance<P: Problem + ?Sized>(
+    c: &Corrector<'_, P>,
+    y0: &[f64],
+    v: &[f64],
+    h: f64,
+    y: &[f64],
+) -> f64 {
+    let d: Vec<f64> = y
+        .iter()
+        .zip(y0.iter().zip(v))
+        .map(|(a, (b, t))| a - b - h * t)
+        .collect();
+    c.dot_w(&d, &d).sqrt()
+}
+
+/// The next step of a fold-of-cycles curve from the Newton count and the tangent angle of the
+/// accepted one: ×1.5 (up to `step_max`) after an easy step, ×0.6 (down to `step_min`) after a
+/// hard one. The full Newton of the minimally augmented system slows down as the curve nears
+/// a generalized Hopf point, where its orbits shrink to the equilibrium; the count sees that
+/// sooner than the prediction error does.
+pub(crate) fn next_step_by_newton(h: f64, it: usize, angle: f64, opts: &Options) -> f64 {
     if it <= 3 && angle < 0.5 * opts.max_angle {
         (h * 1.5).min(opts.step_max)
     } else if it >= 6 {
@@ -1064,6 +1097,28 @@ pub(crate) fn next_step(h: f64, it: usize, angle: f64, opts: &Options) -> f64 {
     } else {
         h
     }
+}
+
+/// The next step from the accepted one of length `h`, whose corrected point lay `e` from its
+/// tangent prediction and whose tangent turned by `angle`: the prediction error grows like
+/// `h²` and the angle like `h`, so the step that would put them at
+/// [`Options::predictor_target`] and half [`Options::max_angle`] is
+/// `h · min(√(e*/e), (θ*/2)/θ)`, taken within `[0.6 h, 1.5 h]` and
+/// `[step_min, step_max]`. The rule is continuous in the converged points, so points that
+/// agree to the Newton tolerance give steps that agree as closely, whatever the corrector did
+/// to get there.
+pub(crate) fn next_step(h: f64, e: f64, angle: f64, opts: &Options) -> f64 {
+    let by_error = if e > 0.0 {
+        (opts.predictor_target / e).sqrt()
+    } else {
+        f64::INFINITY
+    };
+    let by_angle = if angle > 0.0 {
+        0.5 * opts.max_angle / angle
+    } else {
+        f64::INFINITY
+    };
+    (h * by_error.min(by_angle).clamp(0.6, 1.5)).clamp(opts.step_min, opts.step_max)
 }
 
 /// Equidistribute the mesh for the last point when its error indicators are uneven
@@ -1263,5 +1318,33 @@ fn refine<P: Problem + ?Sized>(
         multiplier: best.2,
         refined,
         residual: best.1,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_step_aims_the_prediction_error_and_the_angle_at_their_targets() {
+        let o = Options::default();
+        let (t, a) = (o.predictor_target, o.max_angle);
+        let h = 0.01;
+        // on target: the same step; error ∝ h², angle ∝ h
+        assert!((next_step(h, t, 0.0, &o) - h).abs() < 1e-15);
+        assert!((next_step(h, 0.5 * t, 0.0, &o) - h * 2f64.sqrt()).abs() < 1e-15);
+        assert!((next_step(h, t / 1.69, 0.1 * a, &o) - 1.3 * h).abs() < 1e-15);
+        assert!((next_step(h, 1e-3 * t, 0.4 * a, &o) - 1.25 * h).abs() < 1e-15);
+        // the smaller of the two proposals, within [0.6 h, 1.5 h] and the step bounds
+        assert!((next_step(h, 0.81 * t, 0.5 * a / 0.95, &o) - 0.95 * h).abs() < 1e-15);
+        assert_eq!(next_step(h, 100.0 * t, 0.0, &o), 0.6 * h);
+        assert_eq!(next_step(h, 0.0, 0.0, &o), 1.5 * h);
+        assert_eq!(next_step(0.9 * o.step_max, 0.0, 0.0, &o), o.step_max);
+        assert_eq!(next_step(1.2 * o.step_min, 1e6 * t, 0.0, &o), o.step_min);
+        // continuous in what the corrector converged to
+        for e in [0.3 * t, t, 2.0 * t] {
+            let d = next_step(h, e * (1.0 + 1e-10), 0.2 * a, &o) - next_step(h, e, 0.2 * a, &o);
+            assert!(d.abs() <= 1e-10 * h, "{d:e}");
+        }
     }
 }

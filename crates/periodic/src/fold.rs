@@ -47,7 +47,7 @@
 //! limit; a step below `step_min`.
 
 use crate::branch::{
-    Corrector, Extra, Orbit, Stats, check_options, check_orbit, next_step, remesh,
+    Corrector, Extra, Orbit, Stats, check_options, check_orbit, next_step_by_newton, remesh,
 };
 use crate::colloc::{Layout, wrap};
 use crate::floquet::Floquet;
@@ -63,7 +63,8 @@ pub struct FoldOptions {
     /// Collocation, Newton, step control, mesh adaptation and `max_points` as for branches;
     /// `numerics.range` is the box in `p1`, `numerics.multipliers` computes Floquet
     /// multipliers at every curve point (default false here: one dense eigenvalue problem per
-    /// point).
+    /// point), and `numerics.step_max` is 0.05 (the points of a curve are the line a chart
+    /// draws; a branch's default is larger).
     pub numerics: Options,
     /// The box in `p2` (default `(−1e300, 1e300)`).
     pub range2: (f64, f64),
@@ -78,6 +79,7 @@ impl Default for FoldOptions {
         Self {
             numerics: Options {
                 multipliers: false,
+                step_max: 0.05,
                 ..Options::default()
             },
             range2: (-1e300, 1e300),
@@ -1010,7 +1012,7 @@ pub fn continue_fold<G: GenericProblem2>(
         if points.len() > 3 && size < end_amp && size < prev_size {
             break generalized_hopf(&points);
         }
-        h = next_step(h, it, angle, o);
+        h = next_step_by_newton(h, it, angle, o);
     };
     stats.newton_iterations = fc.c.iterations;
     stats.symbolic_factorisations = fc.c.solver.symbolic_count;

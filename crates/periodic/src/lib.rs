@@ -101,6 +101,9 @@ pub struct Options {
     pub step_min: f64,
     /// Largest step (default 0.05).
     pub step_max: f64,
+    /// The distance (weighted, like the step) between a tangent prediction and its corrected
+    /// point that the step control aims at (default 3e-4); see `max_angle` for the other bound.
+    pub predictor_target: f64,
     /// Largest angle between successive unit tangents, in radians (default 0.1); a larger one
     /// halves the step.
     pub max_angle: f64,
@@ -142,7 +145,8 @@ impl Default for Options {
             max_newton: 10,
             step: 0.01,
             step_min: 1e-6,
-            step_max: 0.05,
+            step_max: 0.4,
+            predictor_target: 1e-3,
             max_angle: 0.1,
             max_points: 2000,
             range: (-1e300, 1e300),

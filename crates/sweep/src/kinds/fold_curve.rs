@@ -57,6 +57,7 @@ pub struct RawFoldCurve {
     step_min: Option<Spanned<f64>>,
     step_max: Option<Spanned<f64>>,
     max_angle: Option<Spanned<f64>>,
+    predictor_target: Option<Spanned<f64>>,
     adapt: Option<Spanned<bool>>,
     max_interval_ratio: Option<Spanned<f64>>,
     mesh_tol: Option<Spanned<f64>>,
@@ -66,6 +67,7 @@ pub struct RawFoldCurve {
     curve_param: Option<Spanned<String>>,
     curve_range: Option<Spanned<Vec<f64>>>,
     max_points: Option<Spanned<i64>>,
+    curve_step_max: Option<Spanned<f64>>,
     end_amplitude: Option<Spanned<f64>>,
     multipliers: Option<Spanned<bool>>,
     hopf_samples: Option<Spanned<i64>>,
@@ -88,6 +90,7 @@ impl RawFoldCurve {
             step_min: self.step_min.clone(),
             step_max: self.step_max.clone(),
             max_angle: self.max_angle.clone(),
+            predictor_target: self.predictor_target.clone(),
             adapt: self.adapt.clone(),
             max_interval_ratio: self.max_interval_ratio.clone(),
             mesh_tol: self.mesh_tol.clone(),
@@ -275,7 +278,26 @@ impl Kind for Settings {
             }
         }
         let dn = &d.numerics;
+        let bn = &branch.options.numerics;
+        let curve_step_max = cx.float(
+            &r.curve_step_max,
+            &key("curve_step_max"),
+            dn.step_max.max(bn.step),
+            Check::Positive,
+        )?;
+        if curve_step_max < bn.step {
+            let at = r.curve_step_max.as_ref().map_or(span.clone(), |s| s.span());
+            return Err(cx.err(
+                at,
+                &key("curve_step_max"),
+                format!(
+                    "{curve_step_max} is not allowed: must be ≥ `step` ({}), the first step of the curves too",
+                    bn.step
+                ),
+            ));
+        }
         let numerics = periodic::Options {
+            step_max: curve_step_max,
             max_points: cx.int(&r.max_points, &key("max_points"), dn.max_points as u64, 1, 1_000_000)?
                 as usize,
             multipliers: r.multipliers.as_ref().is_some_and(|s| *s.get_ref()),
@@ -390,6 +412,7 @@ impl Kind for Settings {
             kv("curve_param", self.curve_param),
             kv("curve_range", format!("[{}, {}]", o.curve_range.0, o.curve_range.1)),
             kv("max_points", o.numerics.max_points),
+            kv("curve_step_max", o.numerics.step_max),
             kv("end_amplitude", o.end_amplitude),
             kv("multipliers", o.numerics.multipliers),
             kv("hopf_samples", self.hopf_samples),
@@ -548,6 +571,15 @@ mod tests {
         assert!(!s.options.branch.numerics.multipliers, "branches: folds only");
         assert_eq!(s.options.branch.numerics.max_points, 2000);
         assert_eq!(s.hopf_samples, 100);
+        assert_eq!(s.options.numerics.step_max, 0.05, "curves");
+        assert_eq!(
+            s.options.branch.numerics.step_max,
+            periodic::Options::default().step_max,
+            "branches"
+        );
+        let s = settings("curve_step_max = 0.1\nstep_max = 0.3\n");
+        assert_eq!(s.options.numerics.step_max, 0.1);
+        assert_eq!(s.options.branch.numerics.step_max, 0.3);
         let s = settings(
             "range = [0.02, 0.5]\ncurve_param = \"t1\"\ncurve_range = [0.5, 1.0]\n\
              branch_points = 300\nmax_points = 50\nintervals = 40\nmultipliers = true\n\
