@@ -11,7 +11,8 @@
 //! * [`correct`] — Newton at a fixed parameter; [`continue_from_hopf`] / [`continue_orbit`] —
 //!   pseudo-arclength continuation in `p` with the exact sparse Jacobian (faer's sparse LU,
 //!   symbolic factorisation reused while the pattern is unchanged, its column order across
-//!   pattern changes; Newton factorises at its first two iterates and reuses the second LU);
+//!   pattern changes; a continuation step factorises once, at its tangent prediction, and
+//!   takes chord steps; the step aims the prediction error and the tangent angle at targets);
 //! * [`floquet`](crate::floquet()) — Floquet multipliers from the same collocation Jacobian
 //!   (the discretised monodromy operator);
 //! * special points along a branch: folds, period doublings, tori, the arrival at a Hopf
@@ -99,10 +100,11 @@ pub struct Options {
     pub step: f64,
     /// Smallest step: below it the branch ends with [`EndReason::StepTooSmall`] (default 1e-6).
     pub step_min: f64,
-    /// Largest step (default 0.05).
+    /// Largest step (default 0.4; 0.05 in [`FoldOptions`]).
     pub step_max: f64,
     /// The distance (weighted, like the step) between a tangent prediction and its corrected
-    /// point that the step control aims at (default 3e-4); see `max_angle` for the other bound.
+    /// point that the step control of a branch aims at (default 1e-3; it grows like the step
+    /// squared); see `max_angle` for the other bound. Fold curves step by their Newton count.
     pub predictor_target: f64,
     /// Largest angle between successive unit tangents, in radians (default 0.1); a larger one
     /// halves the step.
