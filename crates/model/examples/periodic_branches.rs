@@ -1,6 +1,7 @@
 //! Upper-Hopf branches of periodic orbits for the paper's gains at t1 = 0.75, with timing:
 //! `cargo run --release -p model --example periodic_branches -- [smoothing] [intervals] [kc1 ...]`
-//! (`MAX_POINTS=N` in the environment stops each branch after `N` points).
+//! (`MAX_POINTS=N` in the environment stops each branch after `N` points; `VB_MIN=v` moves the
+//! lower end of the range in vb from 0.02 to `v`).
 
 use model::Params;
 use model::periodic_orbit::{PeriodicOrbitOptions, Start, periodic_orbit_branches};
@@ -21,7 +22,13 @@ fn main() {
             ..Params::paper()
         };
         let opts = PeriodicOrbitOptions {
-            range: (0.02, 0.6),
+            range: (
+                std::env::var("VB_MIN")
+                    .ok()
+                    .and_then(|s| s.parse().ok())
+                    .unwrap_or(0.02),
+                0.6,
+            ),
             start: Start::Upper,
             smoothing: eps,
             numerics: periodic::Options {
