@@ -461,6 +461,70 @@ fn refined_period_doublings_have_a_multiplier_at_minus_one() {
     assert!((at[1] - 0.08953).abs() < 1e-3, "{at:?}");
 }
 
+/// Stick–slip period doublings (kc1 = 4, ε = 1e-4): there a real multiplier crosses −1 within
+/// a step in which two other real ones below −1 meet and leave as a complex pair, so the test
+/// function of the multiplier nearest −1 shows no sign change over the step. Every period
+/// doubling is still refined (a recomputed multiplier at −1 to 1e-6), the meeting pair is
+/// not reported as a crossing (no torus), and the doublings agree between L = 40 and L = 60
+/// (measured: 0.0247765595 at L = 40, 60 and 80, to 1.2e-10).
+#[test]
+fn stick_slip_period_doublings_are_refined_on_any_mesh() {
+    let branch = |intervals: usize| {
+        let opts = PeriodicOrbitOptions {
+            range: (0.02, 0.6),
+            start: Start::Upper,
+            smoothing: 1e-4,
+            numerics: periodic::Options {
+                intervals,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let mut b = periodic_orbit_branches(&paper(4.0), &opts).unwrap();
+        assert_eq!(b.len(), 1);
+        b.remove(0)
+    };
+    let prob = periodic::AutoDiffProblem(
+        model::periodic_orbit::LuGrePeriodic::new(paper(4.0), "vb", 1e-4).unwrap(),
+    );
+    let mut low = Vec::new();
+    for intervals in [40, 60] {
+        let b = branch(intervals);
+        assert!(
+            b.branch
+                .special
+                .iter()
+                .all(|s| s.kind != periodic::SpecialKind::Torus),
+            "L = {intervals}: {:?}",
+            b.branch.special
+        );
+        let pds: Vec<_> = b
+            .branch
+            .special
+            .iter()
+            .filter(|s| s.kind == periodic::SpecialKind::PeriodDoubling)
+            .collect();
+        assert_eq!(pds.len(), 2, "L = {intervals}: {:?}", b.branch.special);
+        for pd in &pds {
+            assert!(pd.refined, "L = {intervals}: {pd:?}");
+            let f = periodic::floquet(&prob, pd.orbit.as_ref().unwrap()).unwrap();
+            let m = f.closest_real(-1.0).expect("a real multiplier near -1");
+            assert!(
+                (m + 1.0).abs() < 1e-6,
+                "L = {intervals}: recomputed multiplier {m}"
+            );
+        }
+        let at = pds.iter().map(|p| p.param).fold(f64::INFINITY, f64::min);
+        eprintln!(
+            "L = {intervals}: period doublings {:?}",
+            pds.iter().map(|p| p.param).collect::<Vec<_>>()
+        );
+        low.push(at);
+    }
+    assert!((low[0] - low[1]).abs() < 1e-6, "{low:?}");
+    assert!((low[0] - 0.0247765595).abs() < 1e-6, "{low:?}");
+}
+
 #[test]
 fn bad_options_are_errors() {
     let p = paper(1.0);

@@ -983,18 +983,7 @@ fn run<P: Problem + ?Sized>(
             if prev.tangent_param * par(&tn) < 0.0 {
                 kind = Some(SpecialKind::Fold);
             } else if let (Some(fa), Some(fb)) = (&prev.floquet, &fl) {
-                let count = |f: &Floquet, pred: &dyn Fn(Complex64) -> bool| {
-                    f.nontrivial()
-                        .filter(|m| m.norm() > 1.0 && pred(*m))
-                        .count()
-                };
-                let real_neg = |m: Complex64| m.im.abs() <= 1e-9 * m.norm() && m.re < 0.0;
-                let cplx = |m: Complex64| m.im.abs() > 1e-9 * m.norm();
-                if count(fa, &real_neg) != count(fb, &real_neg) {
-                    kind = Some(SpecialKind::PeriodDoubling);
-                } else if count(fa, &cplx) != count(fb, &cplx) {
-                    kind = Some(SpecialKind::Torus);
-                }
+                kind = crossing(fa, fb);
             }
         }
         if let Some(k) = kind {
@@ -1065,6 +1054,36 @@ fn run<P: Problem + ?Sized>(
         end,
         stats,
     })
+}
+
+/// What crossed the unit circle between two points, from their multipliers outside it: an odd
+/// change in the number of real ones below −1 is a period doubling (one crossed at −1);
+/// otherwise a change of the complex ones with an even nonzero change of the total is a
+/// torus (a complex pair crossed). Two real multipliers outside the circle that meet and
+/// leave as a complex pair change both counts by 2 and the total not at all: no crossing.
+pub(crate) fn crossing(a: &Floquet, b: &Floquet) -> Option<SpecialKind> {
+    let outside = |f: &Floquet| f.nontrivial().filter(|m| m.norm() > 1.0).count() as i64;
+    let complex = |f: &Floquet| {
+        f.nontrivial()
+            .filter(|m| m.norm() > 1.0 && m.im.abs() > 1e-9 * m.norm())
+            .count() as i64
+    };
+    let d_neg = real_below_minus_one(b) as i64 - real_below_minus_one(a) as i64;
+    let d_all = outside(b) - outside(a);
+    if d_neg % 2 != 0 {
+        Some(SpecialKind::PeriodDoubling)
+    } else if complex(b) != complex(a) && d_all != 0 && d_all % 2 == 0 {
+        Some(SpecialKind::Torus)
+    } else {
+        None
+    }
+}
+
+/// The number of nontrivial real multipliers below −1 (a period doubling changes it).
+fn real_below_minus_one(f: &Floquet) -> usize {
+    f.nontrivial()
+        .filter(|m| m.norm() > 1.0 && m.im.abs() <= 1e-9 * m.norm() && m.re < 0.0)
+        .count()
 }
 
 /// The weighted distance `‖y − (y0 + h v)‖_W` of a corrected point `y` from its tangent
@@ -1228,17 +1247,20 @@ fn refine<P: Problem + ?Sized>(
 ) -> SpecialPoint {
     let n = base.len();
     let ip = n - 1;
-    let test = |c: &mut Corrector<'_, P>, y: &[f64], t: &[f64]| -> Option<(f64, Complex64)> {
-        match kind {
-            SpecialKind::Fold => Some((t[ip], Complex64::new(1.0, 0.0))),
-            SpecialKind::PeriodDoubling => {
-                let f = c.floquet(y)?;
-                let m = f.closest_real(-1.0)?;
-                Some((m + 1.0, Complex64::new(m, 0.0)))
+    // the test function, its multiplier and (period doublings) the number of real
+    // multipliers below −1
+    let test =
+        |c: &mut Corrector<'_, P>, y: &[f64], t: &[f64]| -> Option<(f64, Complex64, usize)> {
+            match kind {
+                SpecialKind::Fold => Some((t[ip], Complex64::new(1.0, 0.0), 0)),
+                SpecialKind::PeriodDoubling => {
+                    let f = c.floquet(y)?;
+                    let m = f.closest_real(-1.0)?;
+                    Some((m + 1.0, Complex64::new(m, 0.0), real_below_minus_one(&f)))
+                }
+                SpecialKind::Torus | SpecialKind::Hopf => None,
             }
-            SpecialKind::Torus | SpecialKind::Hopf => None,
-        }
-    };
+        };
     let template = &base_point.orbit;
     let unrefined = |y: &[f64]| SpecialPoint {
         kind,
@@ -1250,33 +1272,59 @@ fn refine<P: Problem + ?Sized>(
         refined: false,
         residual: f64::NAN,
     };
-    let Some((ga, _)) = test(c, base, v) else {
+    let Some((ga, _, count_a)) = test(c, base, v) else {
         return unrefined(base);
     };
     let eval = |c: &mut Corrector<'_, P>, s: f64, stats: &mut Stats| {
         stats.refinement_corrections += 1;
         let (y, t, _) = c.step(base, v, s).ok()?;
-        let (g, m) = test(c, &y, &t)?;
-        Some((y, g, m))
+        let (g, m, count) = test(c, &y, &t)?;
+        Some((y, g, m, count))
     };
-    let Some((mut yb, mut gb, mut mb)) = eval(c, h, stats) else {
+    let Some((yb, gb, mb, count_b)) = eval(c, h, stats) else {
         return unrefined(base);
     };
-    if ga * gb > 0.0 {
-        let mut sp = unrefined(&yb);
-        sp.residual = gb;
-        return sp;
-    }
-    // Illinois on g(s), s ∈ [0, h]
     let (mut sa, mut sb) = (0.0, h);
     let (mut fa, mut fb) = (ga, gb);
+    let mut best = (yb, gb, mb);
+    // A period doubling whose ends show no sign change of g (the real multiplier through −1
+    // meets another real one inside the step and leaves as a complex pair, or the real
+    // multiplier nearest −1 is another one at an end): halve the bracket, keeping the half
+    // whose ends differ in the parity of the number of real multipliers below −1, until g
+    // changes sign across it (at most 8 halvings, a bracket of h/256).
+    if kind == SpecialKind::PeriodDoubling && fa * fb > 0.0 {
+        let (mut ca, cb) = (count_a, count_b);
+        for _ in 0..8 {
+            if ca % 2 == cb % 2 {
+                break;
+            }
+            let sm = 0.5 * (sa + sb);
+            let Some((y, g, m, cm)) = eval(c, sm, stats) else {
+                break;
+            };
+            if cm % 2 != ca % 2 {
+                (sb, fb) = (sm, g);
+                best = (y, g, m);
+            } else {
+                (sa, fa, ca) = (sm, g, cm);
+            }
+            if fa * fb <= 0.0 {
+                break;
+            }
+        }
+    }
+    if fa * fb > 0.0 {
+        let mut sp = unrefined(&best.0);
+        sp.residual = best.1;
+        return sp;
+    }
+    // Illinois on g(s), s ∈ [sa, sb]
     let mut side = 0;
-    let mut best = (yb.clone(), gb, mb);
     let mut refined = false;
-    let mut s_prev = h;
+    let mut s_prev = sb;
     for _ in 0..40 {
         let s = (sa * fb - sb * fa) / (fb - fa);
-        let Some((y, g, m)) = eval(c, s, stats) else {
+        let Some((y, g, m, _)) = eval(c, s, stats) else {
             break;
         };
         let dp = (y[ip] - best.0[ip]).abs();
@@ -1303,10 +1351,6 @@ fn refine<P: Problem + ?Sized>(
             break;
         }
     }
-    yb = best.0.clone();
-    gb = best.1;
-    mb = best.2;
-    let _ = (&yb, gb, mb);
     let mut orbit = template.with(&best.0);
     orbit.mesh = c.mesh.clone();
     SpecialPoint {
@@ -1324,6 +1368,57 @@ fn refine<P: Problem + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn floquet(mu: &[(f64, f64)]) -> Floquet {
+        let mut multipliers = vec![Complex64::new(1.0, 0.0)];
+        multipliers.extend(mu.iter().map(|&(re, im)| Complex64::new(re, im)));
+        Floquet {
+            dominant: multipliers[1],
+            n_unstable: 0,
+            multipliers,
+            trivial: 0,
+            trivial_defect: 0.0,
+        }
+    }
+
+    #[test]
+    fn crossings_of_the_unit_circle_are_classified_by_what_crossed() {
+        let stable = floquet(&[(-0.9, 0.0), (0.5, 0.0), (0.1, 0.3), (0.1, -0.3)]);
+        // a real multiplier through −1
+        let pd = floquet(&[(-1.1, 0.0), (0.5, 0.0), (0.1, 0.3), (0.1, -0.3)]);
+        assert_eq!(crossing(&stable, &pd), Some(SpecialKind::PeriodDoubling));
+        assert_eq!(crossing(&pd, &stable), Some(SpecialKind::PeriodDoubling));
+        // a complex pair through the circle
+        let torus = floquet(&[(-0.9, 0.0), (0.5, 0.0), (0.6, 0.9), (0.6, -0.9)]);
+        assert_eq!(crossing(&stable, &torus), Some(SpecialKind::Torus));
+        // two real multipliers below −1 meet and leave as a complex pair: nothing crossed
+        let two = floquet(&[(-1.3, 0.0), (-1.6, 0.0), (0.1, 0.3), (0.1, -0.3)]);
+        let pair = floquet(&[(-1.4, 0.2), (-1.4, -0.2), (0.1, 0.3), (0.1, -0.3)]);
+        assert_eq!(crossing(&two, &pair), None);
+        assert_eq!(crossing(&pair, &two), None);
+        // the same collision with a third real multiplier through −1 in the step
+        let three = floquet(&[
+            (-1.3, 0.0),
+            (-1.6, 0.0),
+            (-0.9, 0.0),
+            (0.1, 0.3),
+            (0.1, -0.3),
+        ]);
+        let pair_pd = floquet(&[
+            (-1.4, 0.2),
+            (-1.4, -0.2),
+            (-1.05, 0.0),
+            (0.1, 0.3),
+            (0.1, -0.3),
+        ]);
+        assert_eq!(
+            crossing(&three, &pair_pd),
+            Some(SpecialKind::PeriodDoubling)
+        );
+        // moving inside or outside without crossing
+        let moved = floquet(&[(-0.95, 0.0), (0.2, 0.0), (0.2, 0.5), (0.2, -0.5)]);
+        assert_eq!(crossing(&stable, &moved), None);
+    }
 
     #[test]
     fn the_step_aims_the_prediction_error_and_the_angle_at_their_targets() {
