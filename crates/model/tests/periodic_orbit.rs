@@ -525,6 +525,49 @@ fn stick_slip_period_doublings_are_refined_on_any_mesh() {
     assert!((low[0] - 0.0247765595).abs() < 1e-6, "{low:?}");
 }
 
+/// Another delay, both Hopf points (t1 = 0.3, kc1 = 6, ε = 1e-4, L = 40): the branch from the
+/// lower Hopf point and the one from the upper Hopf point are the same curve run both ways, so
+/// their refined period doublings must agree. At the one near vb = 0.01756 the correction at
+/// half the bracketing step needs more than chord steps from one LU; every period doubling is
+/// refined to a multiplier −1 (1e-8) and the two runs agree to 1e-5.
+#[test]
+fn period_doublings_agree_between_the_branches_from_both_hopf_points() {
+    let p = Params {
+        t1: 0.3,
+        ..paper(6.0)
+    };
+    let opts = PeriodicOrbitOptions {
+        range: (0.005, 1.0),
+        start: Start::All,
+        smoothing: 1e-4,
+        numerics: periodic::Options {
+            intervals: 40,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let bs = periodic_orbit_branches(&p, &opts).unwrap();
+    assert_eq!(bs.len(), 2);
+    let mut at: Vec<Vec<f64>> = Vec::new();
+    for b in &bs {
+        let mut v: Vec<f64> = Vec::new();
+        for s in &b.branch.special {
+            if s.kind == periodic::SpecialKind::PeriodDoubling {
+                assert!(s.refined && s.residual.abs() < 1e-8, "{s:?}");
+                v.push(s.param);
+            }
+        }
+        v.sort_by(f64::total_cmp);
+        eprintln!("period doublings {v:?}");
+        at.push(v);
+    }
+    assert_eq!(at[0].len(), 2, "{at:?}");
+    assert_eq!(at[1].len(), 2, "{at:?}");
+    for (a, b) in at[0].iter().zip(&at[1]) {
+        assert!((a - b).abs() < 1e-5, "{at:?}");
+    }
+}
+
 #[test]
 fn bad_options_are_errors() {
     let p = paper(1.0);

@@ -616,6 +616,18 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
         v: &[f64],
         s: f64,
     ) -> Result<(Vec<f64>, Vec<f64>, usize), PeriodicError> {
+        self.step_with(base, v, s, 1)
+    }
+
+    /// [`Corrector::step`] with the Jacobian factorised at the first `factorised` Newton
+    /// iterates.
+    fn step_with(
+        &mut self,
+        base: &[f64],
+        v: &[f64],
+        s: f64,
+        factorised: usize,
+    ) -> Result<(Vec<f64>, Vec<f64>, usize), PeriodicError> {
         let ypred: Vec<f64> = base.iter().zip(v).map(|(a, b)| a + s * b).collect();
         let wv = self.weighted(v);
         let (prow, pref) = self.phase(base);
@@ -628,7 +640,7 @@ impl<'p, P: Problem + ?Sized> Corrector<'p, P> {
                 wv: &wv,
                 y0: &ypred,
             },
-            1,
+            factorised,
         )?;
         let t = self.tangent(v)?;
         Ok((y, t, it))
@@ -1277,7 +1289,12 @@ fn refine<P: Problem + ?Sized>(
     };
     let eval = |c: &mut Corrector<'_, P>, s: f64, stats: &mut Stats| {
         stats.refinement_corrections += 1;
-        let (y, t, _) = c.step(base, v, s).ok()?;
+        // chord steps from one LU, then (where those do not converge within the Newton
+        // limit) a Newton that factorises at its first three iterates
+        let (y, t, _) = c
+            .step(base, v, s)
+            .or_else(|_| c.step_with(base, v, s, 3))
+            .ok()?;
         let (g, m, count) = test(c, &y, &t)?;
         Some((y, g, m, count))
     };
@@ -1351,6 +1368,9 @@ fn refine<P: Problem + ?Sized>(
             break;
         }
     }
+    // converged in the arclength onto a jump of the test function (another multiplier taking
+    // over as the real one nearest −1) is no root
+    let refined = refined && best.1.abs() <= 1e-6;
     let mut orbit = template.with(&best.0);
     orbit.mesh = c.mesh.clone();
     SpecialPoint {
