@@ -568,6 +568,75 @@ fn period_doublings_agree_between_the_branches_from_both_hopf_points() {
     }
 }
 
+/// The branch from the lower Hopf point at t1 = 0.3, kc1 = 1 (ε = 1e-4, L = 40) runs up through
+/// the fold near vb = 0.4614 and down to the upper Hopf point, where it passes through zero
+/// amplitude (the parameter turns there): it ends at that Hopf point, reports it as such and
+/// not as a fold, and has the specials of the branch from the upper Hopf point.
+#[test]
+fn a_branch_ends_where_it_passes_through_the_other_hopf_point() {
+    let p = Params {
+        t1: 0.3,
+        ..paper(1.0)
+    };
+    let opts = PeriodicOrbitOptions {
+        range: (0.005, 1.0),
+        start: Start::All,
+        smoothing: 1e-4,
+        numerics: periodic::Options {
+            intervals: 40,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let bs = periodic_orbit_branches(&p, &opts).unwrap();
+    assert_eq!(bs.len(), 2);
+    let kinds = |b: &LuGreBranch, k: periodic::SpecialKind| -> Vec<f64> {
+        let mut v: Vec<f64> = b
+            .branch
+            .special
+            .iter()
+            .filter(|s| s.kind == k)
+            .map(|s| s.param)
+            .collect();
+        v.sort_by(f64::total_cmp);
+        v
+    };
+    let (lower, upper) = if bs[0].hopf_param < bs[1].hopf_param {
+        (&bs[0], &bs[1])
+    } else {
+        (&bs[1], &bs[0])
+    };
+    let periodic::EndReason::Hopf { param } = lower.branch.end else {
+        panic!("end {:?}", lower.branch.end);
+    };
+    eprintln!(
+        "lower branch: {} points, ends at {param} (upper Hopf point {}); folds {:?} / {:?}",
+        lower.branch.points.len(),
+        upper.hopf_param,
+        kinds(lower, periodic::SpecialKind::Fold),
+        kinds(upper, periodic::SpecialKind::Fold)
+    );
+    assert!(
+        (param - upper.hopf_param).abs() < 1e-4,
+        "{param} vs {}",
+        upper.hopf_param
+    );
+    let (fl, fu) = (
+        kinds(lower, periodic::SpecialKind::Fold),
+        kinds(upper, periodic::SpecialKind::Fold),
+    );
+    assert_eq!(fl.len(), fu.len(), "{fl:?} vs {fu:?}");
+    for (a, b) in fl.iter().zip(&fu) {
+        assert!((a - b).abs() < 1e-6, "{fl:?} vs {fu:?}");
+    }
+    assert!(
+        lower.branch.points.len() < 2 * upper.branch.points.len(),
+        "the branch ran on past the Hopf point: {} points against {}",
+        lower.branch.points.len(),
+        upper.branch.points.len()
+    );
+}
+
 #[test]
 fn bad_options_are_errors() {
     let p = paper(1.0);

@@ -986,6 +986,30 @@ fn run<P: Problem + ?Sized>(
             break EndReason::LeftRange { param: p };
         }
         let orbit = template.with(&yn);
+        // the parameter turning where the orbit's size has a minimum, small against the
+        // largest orbit of the branch: the branch passing through a Hopf point (the
+        // amplitude through zero; a fold of cycles has no minimum of the size there). It ends
+        // at the Hopf point, extrapolated from the two points before the passage.
+        if let [.., before, last] = points.as_slice() {
+            let (sb, sl, sn) = (before.orbit.size(), last.orbit.size(), orbit.size());
+            let largest = points.iter().map(|q| q.orbit.size()).fold(0.0, f64::max);
+            if last.tangent_param * par(&tn) < 0.0 && sl < sb && sl < sn && sl < 0.2 * largest {
+                let (pa, pb) = (before.orbit.param, last.orbit.param);
+                let (a2, b2) = (sb * sb, sl * sl);
+                let ph = pb - b2 * (pb - pa) / (b2 - a2);
+                special.push(SpecialPoint {
+                    kind: SpecialKind::Hopf,
+                    after: points.len() - 1,
+                    param: ph,
+                    period: last.orbit.period,
+                    orbit: None,
+                    multiplier: Complex64::new(0.0, 0.0),
+                    refined: false,
+                    residual: sl,
+                });
+                break EndReason::Hopf { param: ph };
+            }
+        }
         let fl = opts.multipliers.then(|| c.floquet(&yn)).flatten();
         let prev = points.last();
         let mut kind = None;
@@ -1010,6 +1034,23 @@ fn run<P: Problem + ?Sized>(
                 &mut stats,
             );
             sp.after = idx;
+            // a turn whose refined orbit has shrunk far below both bracketing points: the
+            // branch passing through a Hopf point there (a fold of cycles keeps the size of
+            // its neighbours); the branch ends at that point
+            let passage = sp.kind == SpecialKind::Fold
+                && sp
+                    .orbit
+                    .as_ref()
+                    .is_some_and(|o| o.size() < 0.25 * points[idx].orbit.size().min(orbit.size()));
+            if passage {
+                sp.kind = SpecialKind::Hopf;
+                sp.multiplier = Complex64::new(0.0, 0.0);
+                sp.residual = sp.orbit.as_ref().map_or(f64::NAN, |o| o.size());
+                sp.orbit = None;
+                let ph = sp.param;
+                special.push(sp);
+                break EndReason::Hopf { param: ph };
+            }
             special.push(sp);
         }
         let size = orbit.size();
