@@ -67,6 +67,40 @@ fn upper_branch_at(
     b.remove(0)
 }
 
+/// The branches of `p` from the Hopf points `start` in `range`, |vr| smoothed with ε = 1e-4
+/// (stick–slip orbits), on `intervals` intervals.
+fn smoothed_branches(
+    p: &Params,
+    start: Start,
+    range: (f64, f64),
+    intervals: usize,
+) -> Vec<LuGreBranch> {
+    let opts = PeriodicOrbitOptions {
+        range,
+        start,
+        smoothing: 1e-4,
+        numerics: periodic::Options {
+            intervals,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    periodic_orbit_branches(p, &opts).unwrap()
+}
+
+/// The parameter values of a branch's special points of `kind`, in increasing order.
+fn special_params(b: &LuGreBranch, kind: periodic::SpecialKind) -> Vec<f64> {
+    let mut v: Vec<f64> = b
+        .branch
+        .special
+        .iter()
+        .filter(|s| s.kind == kind)
+        .map(|s| s.param)
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v
+}
+
 /// kc1 = 9, t1 = 0.75 is supercritical at the upper Hopf point: the amplitude of the small
 /// cycles is `2 |q_x| sqrt(−Re λ'(vb_c)(vb − vb_c)/Re c1)` to first order, so the ratio to it
 /// tends to 1 as the amplitude falls: the relative error is O(A²), i.e. `err / A²` stays
@@ -466,30 +500,17 @@ fn refined_period_doublings_have_a_multiplier_at_minus_one() {
 /// function of the multiplier nearest −1 shows no sign change over the step. Every period
 /// doubling is still refined (a recomputed multiplier at −1 to 1e-6), the meeting pair is
 /// not reported as a crossing (no torus), and the doublings agree between L = 40 and L = 60
-/// (measured: 0.0247765595 at L = 40, 60 and 80, to 1.2e-10).
+/// to 1e-8 (measured: 0.0247765595 at L = 40, 60 and 80, to 1.2e-10).
 #[test]
 fn stick_slip_period_doublings_are_refined_on_any_mesh() {
-    let branch = |intervals: usize| {
-        let opts = PeriodicOrbitOptions {
-            range: (0.02, 0.6),
-            start: Start::Upper,
-            smoothing: 1e-4,
-            numerics: periodic::Options {
-                intervals,
-                ..Default::default()
-            },
-            ..Default::default()
-        };
-        let mut b = periodic_orbit_branches(&paper(4.0), &opts).unwrap();
-        assert_eq!(b.len(), 1);
-        b.remove(0)
-    };
     let prob = periodic::AutoDiffProblem(
         model::periodic_orbit::LuGrePeriodic::new(paper(4.0), "vb", 1e-4).unwrap(),
     );
     let mut low = Vec::new();
     for intervals in [40, 60] {
-        let b = branch(intervals);
+        let mut bs = smoothed_branches(&paper(4.0), Start::Upper, (0.02, 0.6), intervals);
+        assert_eq!(bs.len(), 1);
+        let b = bs.remove(0);
         assert!(
             b.branch
                 .special
@@ -521,86 +542,53 @@ fn stick_slip_period_doublings_are_refined_on_any_mesh() {
         );
         low.push(at);
     }
-    assert!((low[0] - low[1]).abs() < 1e-6, "{low:?}");
-    assert!((low[0] - 0.0247765595).abs() < 1e-6, "{low:?}");
+    assert!((low[0] - low[1]).abs() < 1e-8, "{low:?}");
+    assert!((low[0] - 0.0247765595).abs() < 1e-8, "{low:?}");
 }
 
 /// Another delay, both Hopf points (t1 = 0.3, kc1 = 6, ε = 1e-4, L = 40): the branch from the
 /// lower Hopf point and the one from the upper Hopf point are the same curve run both ways, so
 /// their refined period doublings must agree. At the one near vb = 0.01756 the correction at
 /// half the bracketing step needs more than chord steps from one LU; every period doubling is
-/// refined to a multiplier −1 (1e-8) and the two runs agree to 1e-5.
+/// refined to a multiplier −1 (1e-8) and the two runs agree to 2e-6 (measured 2.5e-9 and
+/// 6.8e-7: the mesh adapts along each run's own path).
 #[test]
 fn period_doublings_agree_between_the_branches_from_both_hopf_points() {
     let p = Params {
         t1: 0.3,
         ..paper(6.0)
     };
-    let opts = PeriodicOrbitOptions {
-        range: (0.005, 1.0),
-        start: Start::All,
-        smoothing: 1e-4,
-        numerics: periodic::Options {
-            intervals: 40,
-            ..Default::default()
-        },
-        ..Default::default()
-    };
-    let bs = periodic_orbit_branches(&p, &opts).unwrap();
+    let bs = smoothed_branches(&p, Start::All, (0.005, 1.0), 40);
     assert_eq!(bs.len(), 2);
-    let mut at: Vec<Vec<f64>> = Vec::new();
-    for b in &bs {
-        let mut v: Vec<f64> = Vec::new();
-        for s in &b.branch.special {
-            if s.kind == periodic::SpecialKind::PeriodDoubling {
-                assert!(s.refined && s.residual.abs() < 1e-8, "{s:?}");
-                v.push(s.param);
-            }
-        }
-        v.sort_by(f64::total_cmp);
-        eprintln!("period doublings {v:?}");
-        at.push(v);
+    let pd = periodic::SpecialKind::PeriodDoubling;
+    for s in bs.iter().flat_map(|b| &b.branch.special) {
+        assert!(
+            s.kind != pd || (s.refined && s.residual.abs() < 1e-8),
+            "{s:?}"
+        );
     }
+    let at: Vec<Vec<f64>> = bs.iter().map(|b| special_params(b, pd)).collect();
+    eprintln!("period doublings {at:?}");
     assert_eq!(at[0].len(), 2, "{at:?}");
     assert_eq!(at[1].len(), 2, "{at:?}");
     for (a, b) in at[0].iter().zip(&at[1]) {
-        assert!((a - b).abs() < 1e-5, "{at:?}");
+        assert!((a - b).abs() < 2e-6, "{at:?}");
     }
 }
 
 /// The branch from the lower Hopf point at t1 = 0.3, kc1 = 1 (ε = 1e-4, L = 40) runs up through
 /// the fold near vb = 0.4614 and down to the upper Hopf point, where it passes through zero
 /// amplitude (the parameter turns there): it ends at that Hopf point, reports it as such and
-/// not as a fold, and has the specials of the branch from the upper Hopf point.
+/// not as a fold (to 1e-6; measured 2.4e-8), and has the folds of the branch from the upper
+/// Hopf point (to 1e-6; measured 4.9e-8).
 #[test]
 fn a_branch_ends_where_it_passes_through_the_other_hopf_point() {
     let p = Params {
         t1: 0.3,
         ..paper(1.0)
     };
-    let opts = PeriodicOrbitOptions {
-        range: (0.005, 1.0),
-        start: Start::All,
-        smoothing: 1e-4,
-        numerics: periodic::Options {
-            intervals: 40,
-            ..Default::default()
-        },
-        ..Default::default()
-    };
-    let bs = periodic_orbit_branches(&p, &opts).unwrap();
+    let bs = smoothed_branches(&p, Start::All, (0.005, 1.0), 40);
     assert_eq!(bs.len(), 2);
-    let kinds = |b: &LuGreBranch, k: periodic::SpecialKind| -> Vec<f64> {
-        let mut v: Vec<f64> = b
-            .branch
-            .special
-            .iter()
-            .filter(|s| s.kind == k)
-            .map(|s| s.param)
-            .collect();
-        v.sort_by(f64::total_cmp);
-        v
-    };
     let (lower, upper) = if bs[0].hopf_param < bs[1].hopf_param {
         (&bs[0], &bs[1])
     } else {
@@ -613,17 +601,17 @@ fn a_branch_ends_where_it_passes_through_the_other_hopf_point() {
         "lower branch: {} points, ends at {param} (upper Hopf point {}); folds {:?} / {:?}",
         lower.branch.points.len(),
         upper.hopf_param,
-        kinds(lower, periodic::SpecialKind::Fold),
-        kinds(upper, periodic::SpecialKind::Fold)
+        special_params(lower, periodic::SpecialKind::Fold),
+        special_params(upper, periodic::SpecialKind::Fold)
     );
     assert!(
-        (param - upper.hopf_param).abs() < 1e-4,
+        (param - upper.hopf_param).abs() < 1e-6,
         "{param} vs {}",
         upper.hopf_param
     );
     let (fl, fu) = (
-        kinds(lower, periodic::SpecialKind::Fold),
-        kinds(upper, periodic::SpecialKind::Fold),
+        special_params(lower, periodic::SpecialKind::Fold),
+        special_params(upper, periodic::SpecialKind::Fold),
     );
     assert_eq!(fl.len(), fu.len(), "{fl:?} vs {fu:?}");
     for (a, b) in fl.iter().zip(&fu) {

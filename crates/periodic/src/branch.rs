@@ -924,6 +924,8 @@ fn run<P: Problem + ?Sized>(
     let mut states: Vec<Vec<f64>> = Vec::new();
     let first_orbit = template.with(&y_first);
     let size0 = first_orbit.size();
+    // the largest orbit of the branch so far
+    let mut largest = size0;
     let hopf_amp = if opts.hopf_amplitude > 0.0 {
         opts.hopf_amplitude
     } else {
@@ -992,21 +994,15 @@ fn run<P: Problem + ?Sized>(
         // at the Hopf point, extrapolated from the two points before the passage.
         if let [.., before, last] = points.as_slice() {
             let (sb, sl, sn) = (before.orbit.size(), last.orbit.size(), orbit.size());
-            let largest = points.iter().map(|q| q.orbit.size()).fold(0.0, f64::max);
             if last.tangent_param * par(&tn) < 0.0 && sl < sb && sl < sn && sl < 0.2 * largest {
-                let (pa, pb) = (before.orbit.param, last.orbit.param);
-                let (a2, b2) = (sb * sb, sl * sl);
-                let ph = pb - b2 * (pb - pa) / (b2 - a2);
-                special.push(SpecialPoint {
-                    kind: SpecialKind::Hopf,
-                    after: points.len() - 1,
-                    param: ph,
-                    period: last.orbit.period,
-                    orbit: None,
-                    multiplier: Complex64::new(0.0, 0.0),
-                    refined: false,
-                    residual: sl,
-                });
+                let sp = extrapolated_hopf(
+                    points.len() - 1,
+                    (before.orbit.param, sb),
+                    (last.orbit.param, sl),
+                    last.orbit.period,
+                );
+                let ph = sp.param;
+                special.push(sp);
                 break EndReason::Hopf { param: ph };
             }
         }
@@ -1054,6 +1050,7 @@ fn run<P: Problem + ?Sized>(
             special.push(sp);
         }
         let size = orbit.size();
+        largest = largest.max(size);
         let prev_size = points.last().map(|p| p.orbit.size()).unwrap_or(size);
         points.push(BranchPoint {
             orbit,
@@ -1076,25 +1073,11 @@ fn run<P: Problem + ?Sized>(
             );
         }
         if points.len() > 3 && size < hopf_amp && size < prev_size {
-            // amplitude² is linear in the parameter near a Hopf point: extrapolate to zero
             let pa = states[states.len() - 2].last().copied().unwrap_or(p);
-            let pb = p;
-            let (a2, b2) = (prev_size * prev_size, size * size);
-            let ph = if (a2 - b2).abs() > 0.0 {
-                pb - b2 * (pb - pa) / (b2 - a2)
-            } else {
-                pb
-            };
-            special.push(SpecialPoint {
-                kind: SpecialKind::Hopf,
-                after: points.len() - 1,
-                param: ph,
-                period: points.last().map(|p| p.orbit.period).unwrap_or(f64::NAN),
-                orbit: None,
-                multiplier: Complex64::new(0.0, 0.0),
-                refined: false,
-                residual: size,
-            });
+            let period = points.last().map(|p| p.orbit.period).unwrap_or(f64::NAN);
+            let sp = extrapolated_hopf(points.len() - 1, (pa, prev_size), (p, size), period);
+            let ph = sp.param;
+            special.push(sp);
             break EndReason::Hopf { param: ph };
         }
         h = next_step(h, e, angle, opts);
@@ -1137,6 +1120,33 @@ fn real_below_minus_one(f: &Floquet) -> usize {
     f.nontrivial()
         .filter(|m| m.norm() > 1.0 && m.im.abs() <= 1e-9 * m.norm() && m.re < 0.0)
         .count()
+}
+
+/// The arrival at a Hopf point after branch point `after`, extrapolated from two orbits
+/// `(parameter, size)` near it: the amplitude squared is linear in the parameter there (on
+/// both sides of a passage through it), so its zero is the Hopf point.
+fn extrapolated_hopf(
+    after: usize,
+    (pa, sa): (f64, f64),
+    (pb, sb): (f64, f64),
+    period: f64,
+) -> SpecialPoint {
+    let (a2, b2) = (sa * sa, sb * sb);
+    let param = if (a2 - b2).abs() > 0.0 {
+        pb - b2 * (pb - pa) / (b2 - a2)
+    } else {
+        pb
+    };
+    SpecialPoint {
+        kind: SpecialKind::Hopf,
+        after,
+        param,
+        period,
+        orbit: None,
+        multiplier: Complex64::new(0.0, 0.0),
+        refined: false,
+        residual: sb,
+    }
 }
 
 /// The weighted distance `‖y − (y0 + h v)‖_W` of a corrected point `y` from its tangent
