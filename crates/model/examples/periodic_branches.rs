@@ -1,7 +1,7 @@
-//! Upper-Hopf branches of periodic orbits for the paper's gains at t1 = 0.75, with timing:
+//! Upper-Hopf branches of periodic orbits for the paper's gains (t1 = 0.75 unless `T1` is set), with timing:
 //! `cargo run --release -p model --example periodic_branches -- [smoothing] [intervals] [kc1 ...]`
 //! (`MAX_POINTS=N` in the environment stops each branch after `N` points; `VB_MIN=v` moves the
-//! lower end of the range in vb from 0.02 to `v`).
+//! lower end of the range in vb from 0.02 to `v`; `T1=t` sets the delay, 0.75 by default).
 
 use model::Params;
 use model::periodic_orbit::{PeriodicOrbitOptions, Start, periodic_orbit_branches};
@@ -18,7 +18,10 @@ fn main() {
     for kc1 in gains {
         let p = Params {
             kc1,
-            t1: 0.75,
+            t1: std::env::var("T1")
+                .ok()
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(0.75),
             ..Params::paper()
         };
         let opts = PeriodicOrbitOptions {

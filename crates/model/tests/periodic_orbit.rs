@@ -421,7 +421,7 @@ fn refined_fold_is_a_turning_point_with_multiplier_one() {
     let f = periodic::floquet(&prob, orbit).unwrap();
     eprintln!(
         "fold multipliers {:?} defect {:e}",
-        &f.multipliers[..4],
+        f.multipliers.iter().take(4).collect::<Vec<_>>(),
         f.trivial_defect
     );
     let near_one = f.closest(Complex64::new(1.0, 0.0)).unwrap();

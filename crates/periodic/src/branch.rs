@@ -1452,6 +1452,105 @@ mod tests {
         }
     }
 
+    /// `x' = J R(τ) x(t − τ) − p (|x|² − 1) x` (`J` the rotation by π/2, `R(τ)` by τ):
+    /// the circle `(cos t, sin t)` for every delay, stable for `p > 0`.
+    struct Circle {
+        tau: f64,
+    }
+
+    impl crate::GenericProblem for Circle {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn n_delays(&self) -> usize {
+            1
+        }
+        fn delays(&self, _p: f64, tau: &mut [f64], dt: &mut [f64]) {
+            tau[0] = self.tau;
+            dt[0] = 0.0;
+        }
+        fn rhs_generic<T: normal_form::Scalar>(&self, x: &[T], xd: &[T], p: T, f: &mut [T]) {
+            let (c, s) = (self.tau.cos(), self.tau.sin());
+            let r = (x[0] * x[0] + x[1] * x[1] - 1.0) * p;
+            f[0] = -(xd[0] * s + xd[1] * c) - r * x[0];
+            f[1] = xd[0] * c - xd[1] * s - r * x[1];
+        }
+    }
+
+    /// Arnoldi on the reduced monodromy finds every multiplier of modulus above
+    /// `ARNOLDI_RADIUS` that the dense eigenvalues find, to 1e-10, and no other, for delays
+    /// shorter and longer than the period, stable and unstable circles; where a delay of two
+    /// or three periods puts many multipliers near the unit circle (this equation's roots
+    /// approach the imaginary axis like `−ln|λ|/τ`) it declines and the default route gives
+    /// the dense multipliers.
+    #[test]
+    fn arnoldi_multipliers_are_the_dense_ones_outside_its_radius() {
+        use crate::floquet::{ARNOLDI_RADIUS, Route, from_entries_by};
+        let (mut compared, mut unstable) = (0, 0);
+        let outside = |f: &Floquet| -> Vec<Complex64> {
+            f.multipliers
+                .iter()
+                .copied()
+                .filter(|m| m.norm() > ARNOLDI_RADIUS)
+                .collect()
+        };
+        for (tau, p, declines) in [
+            (0.5, 0.05, false),
+            (1.5, -0.1, false),
+            (7.3, 0.2, false),
+            (12.9, -0.03, true),
+        ] {
+            let prob = crate::AutoDiffProblem(Circle { tau });
+            let mesh = Mesh::uniform(40, 4);
+            let profile = (0..mesh.nodes())
+                .flat_map(|g| {
+                    let t = 2.0 * std::f64::consts::PI * mesh.node_time(g);
+                    [t.cos(), t.sin()]
+                })
+                .collect();
+            let orbit = Orbit {
+                mesh: mesh.clone(),
+                profile,
+                dim: 2,
+                period: 2.0 * std::f64::consts::PI,
+                param: p,
+            };
+            let mut c = Corrector::new(&prob, mesh.clone(), &Options::default());
+            let auto = c.floquet(&orbit.to_vec()).expect("multipliers");
+            let dense = from_entries_by(&mesh, 2, &c.entries, Route::Dense).expect("dense");
+            let arnoldi = from_entries_by(&mesh, 2, &c.entries, Route::Arnoldi);
+            assert_eq!(arnoldi.is_none(), declines, "tau {tau} p {p}");
+            let got = arnoldi.unwrap_or_else(|| auto.clone());
+            if declines {
+                assert_eq!(auto, dense, "tau {tau} p {p}: the fallback");
+            }
+            let (d, a) = (outside(&dense), outside(&got));
+            assert_eq!(d.len(), a.len(), "tau {tau} p {p}: {d:?} vs {a:?}");
+            for m in &d {
+                let err = a
+                    .iter()
+                    .map(|x| (x - m).norm())
+                    .fold(f64::INFINITY, f64::min);
+                assert!(
+                    err < 1e-10 * m.norm().max(1.0),
+                    "tau {tau} p {p}: {m} off by {err:e}"
+                );
+            }
+            assert_eq!(got.n_unstable, dense.n_unstable);
+            assert_eq!(auto.n_unstable, dense.n_unstable);
+            assert!(
+                (got.dominant - dense.dominant).norm() < 1e-10 * dense.dominant.norm().max(1.0)
+            );
+            unstable += usize::from(dense.n_unstable > 0);
+            compared += d.len();
+        }
+        assert!(compared >= 10, "{compared} multipliers compared");
+        assert!(
+            (1..4).contains(&unstable),
+            "{unstable} of 4 circles unstable"
+        );
+    }
+
     #[test]
     fn crossings_of_the_unit_circle_are_classified_by_what_crossed() {
         let stable = floquet(&[(-0.9, 0.0), (0.5, 0.0), (0.1, 0.3), (0.1, -0.3)]);

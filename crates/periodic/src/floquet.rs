@@ -13,11 +13,24 @@
 //!
 //! `J0_j` has nonzero columns only at the nodes that delayed points of period `−j` reach (and,
 //! for `j = 1`, the end node), so the nonzero spectrum of the monodromy equals that of its
-//! restriction to those nodes (`eig(U Vᵀ) \ {0} = eig(Vᵀ U) \ {0}`): a dense matrix of the
-//! size of the referenced history (for LuGre at `τ/T ≈ 0.13`, 80 intervals, degree 4: ~50),
-//! built with one solve with `J1` per referenced history node. All of its
-//! eigenvalues are computed (faer's dense QR), so nothing dominant is missed; an Arnoldi
-//! iteration would only pay off for much larger referenced histories.
+//! restriction to those nodes (`eig(U Vᵀ) \ {0} = eig(Vᵀ U) \ {0}`), the reduced monodromy
+//! `M`, of the size of the referenced history (for LuGre at 80 intervals, degree 4: ~50 at
+//! `τ/T ≈ 0.13`, ~550 at `τ/T ≈ 1.7`). One product `M v` is one solve with `J1`.
+//!
+//! The dominant multipliers come from Arnoldi's method on `M` (Saad, *Numerical Methods for
+//! Large Eigenvalue Problems*, 2011, ch. 6): a Krylov basis from a fixed pseudo-random start,
+//! orthogonalised twice by modified Gram–Schmidt, grown by 8 vectors at a time until every
+//! Ritz value of modulus above [`ARNOLDI_RADIUS`] (0.25), and the next four below it, has a
+//! residual `|h_{k+1,k} y_k| ≤ 1e-12 max(1, |θ|)`; those above the radius are the result.
+//! Stability, the trivial and dominant multipliers and the crossings of the unit circle need
+//! no more. A basis that becomes invariant gives all nonzero multipliers. The dense route —
+//! `M` built with one solve per referenced node, all its eigenvalues by faer's QR — serves
+//! reduced monodromies of at most 16 states, and is the fallback where Arnoldi does not
+//! converge within 160 vectors or finds more than 32 Ritz values above the radius (a delay
+//! of several periods with weak damping puts many multipliers near the unit circle). On
+//! LuGre branches at t1 = 0.3 … 10 (4800 points) the two routes agree to 5e-11 on every
+//! multiplier above the radius, none missed; at t1 = 10 (`M` of 491–548 states) the kc1 = 1
+//! upper branch costs 0.15 s instead of 2.7 s (`docs/perf/periodic.md`).
 //!
 //! `J1` needs no sparse LU: its delayed points of wrap 0 lie earlier in the same period, so in
 //! the node order it is block lower triangular, one diagonal block of `m·d` rows per interval
@@ -33,7 +46,9 @@ use num_complex::Complex64;
 /// The multipliers of one periodic solution.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Floquet {
-    /// All nonzero multipliers of the discretised monodromy operator, by decreasing modulus.
+    /// The multipliers of the discretised monodromy operator of modulus above
+    /// [`ARNOLDI_RADIUS`] (all nonzero ones where the dense route or an invariant Krylov
+    /// basis gives them; see the module doc), by decreasing modulus.
     pub multipliers: Vec<Complex64>,
     /// Index (into `multipliers`) of the trivial multiplier: the one closest to 1.
     pub trivial: usize,
@@ -77,99 +92,61 @@ impl Floquet {
     }
 }
 
-/// Multipliers from the collocation entries (with their wrap counts) of the solution.
+/// Multipliers from the collocation entries (with their wrap counts) of the solution: the
+/// dense eigenvalues of the reduced monodromy when it is small, else Arnoldi (dense fallback).
 pub(crate) fn from_entries(mesh: &Mesh, d: usize, entries: &[Entry]) -> Option<Floquet> {
-    let np = mesh.nodes() * d;
-    let last = mesh.nodes() - 1;
-    let coll_rows = mesh.intervals() * mesh.degree() * d;
-    // J1 triplets (rows: d initial-condition rows, then the collocation rows)
-    let mut j1: Vec<(u32, u32, f64)> = Vec::with_capacity(entries.len() + d);
-    // J0_j entries: (j, row, col, val)
-    let mut j0: Vec<(usize, u32, u32, f64)> = Vec::new();
-    for c in 0..d {
-        j1.push((c as u32, c as u32, 1.0));
-        j0.push((1, c as u32, (last * d + c) as u32, -1.0));
-    }
-    for e in entries {
-        if (e.row as usize) >= coll_rows || (e.col as usize) >= np {
-            continue;
-        }
-        let row = e.row + d as u32;
-        if e.wrap == 0 {
-            j1.push((row, e.col, e.val));
-        } else {
-            j0.push(((-e.wrap) as usize, row, e.col, e.val));
-        }
-    }
-    let kmax = j0.iter().map(|e| e.0).max().unwrap_or(1);
-    // referenced history nodes per period, closed under the shift
-    let mut refs: Vec<Vec<bool>> = vec![vec![false; np]; kmax + 1];
-    for e in &j0 {
-        refs[e.0][e.2 as usize] = true;
-    }
-    for j in (1..kmax).rev() {
-        let (head, tail) = refs.split_at_mut(j + 1);
-        for (r, next) in head[j].iter_mut().zip(&tail[0]) {
-            *r |= *next;
-        }
-    }
-    // state index of (j, col)
-    let mut index: Vec<Vec<usize>> = vec![vec![usize::MAX; np]; kmax + 1];
-    let mut ns = 0;
-    for j in 1..=kmax {
-        for c in 0..np {
-            if refs[j][c] {
-                index[j][c] = ns;
-                ns += 1;
-            }
-        }
-    }
-    if ns == 0 {
-        return None;
-    }
-    // right-hand sides −J0_j[:, c], one per state element that J0 touches
-    let mut rhs = faer::Mat::<f64>::zeros(np, ns);
-    let mut touched = vec![false; ns];
-    for e in &j0 {
-        let s = index[e.0][e.2 as usize];
-        rhs[(e.1 as usize, s)] -= e.3;
-        touched[s] = true;
-    }
-    let blocks = BlockLowerTriangular::new(mesh, d, &j1)?;
-    blocks.solve_in_place(&mut rhs)?;
-    let mut m = faer::Mat::<f64>::zeros(ns, ns);
-    for j in 1..=kmax {
-        for c in 0..np {
-            let s = index[j][c];
-            if s == usize::MAX {
-                continue;
-            }
-            if touched[s] {
-                for r in 0..np {
-                    let t = index[1][r];
-                    if t != usize::MAX {
-                        let v = rhs[(r, s)];
-                        if !v.is_finite() {
-                            return None;
-                        }
-                        m[(t, s)] = v;
-                    }
-                }
-            }
-            if j < kmax {
-                let t = index[j + 1][c];
-                if t != usize::MAX {
-                    m[(t, s)] = 1.0;
-                }
-            }
-        }
-    }
-    let eig = m.as_ref().eigenvalues().ok()?;
-    let mut mu: Vec<Complex64> = eig
-        .into_iter()
-        .map(|c| Complex64::new(c.re, c.im))
-        .filter(|c| c.norm() > 0.0)
-        .collect();
+    from_entries_by(mesh, d, entries, Route::Auto)
+}
+
+/// How the eigenvalues of the reduced monodromy are computed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Route {
+    /// Dense up to [`DENSE_MAX`] states, else Arnoldi with the dense route as fallback.
+    Auto,
+    /// All eigenvalues of the dense matrix.
+    #[cfg_attr(not(test), allow(dead_code))]
+    Dense,
+    /// Arnoldi only (`None` where it does not converge).
+    #[cfg_attr(not(test), allow(dead_code))]
+    Arnoldi,
+}
+
+pub(crate) fn from_entries_by(
+    mesh: &Mesh,
+    d: usize,
+    entries: &[Entry],
+    route: Route,
+) -> Option<Floquet> {
+    let op = Monodromy::new(mesh, d, entries)?;
+    let mu = match route {
+        Route::Dense => op.dense()?,
+        Route::Arnoldi => op.arnoldi()?,
+        Route::Auto if op.ns <= DENSE_MAX => op.dense()?,
+        Route::Auto => match op.arnoldi() {
+            Some(mu) => mu,
+            None => op.dense()?,
+        },
+    };
+    classify(mu)
+}
+
+/// Reduced monodromies up to this size are solved densely (all eigenvalues).
+const DENSE_MAX: usize = 16;
+/// Arnoldi returns every multiplier of modulus above this (the unit circle decides
+/// stability; this leaves a margin for the ones that approach it).
+pub const ARNOLDI_RADIUS: f64 = 0.25;
+/// Ritz values below the radius that must converge too before the ones above are trusted.
+const ARNOLDI_GUARD: usize = 4;
+/// Relative residual of a converged Ritz pair.
+const ARNOLDI_TOL: f64 = 1e-12;
+/// Largest Krylov basis before the dense fallback.
+const ARNOLDI_MAX: usize = 160;
+/// More Ritz values above the radius than this (long delays with weak damping put many
+/// multipliers near the unit circle): the dense route is cheaper.
+const ARNOLDI_WANTED_MAX: usize = 32;
+
+/// Trivial multiplier, dominant one and stability from the multipliers.
+fn classify(mut mu: Vec<Complex64>) -> Option<Floquet> {
     if mu.is_empty() {
         return None;
     }
@@ -195,6 +172,250 @@ pub(crate) fn from_entries(mesh: &Mesh, d: usize, entries: &[Entry]) -> Option<F
     f.dominant = dominant;
     f.n_unstable = n_unstable;
     Some(f)
+}
+
+/// The reduced monodromy operator: the state is the history at the referenced nodes of the
+/// periods `−1 … −kmax`; one application is one block forward substitution with `J1`.
+struct Monodromy {
+    /// `np`: the profile unknowns
+    np: usize,
+    /// `ns`: the size of the reduced state
+    ns: usize,
+    /// `J0` entries as `(row, state index, value)`
+    j0: Vec<(usize, usize, f64)>,
+    /// the state indices that `J0` touches
+    touched: Vec<bool>,
+    /// `(profile row, state index)` of the period-`−1` history nodes (the new profile)
+    newest: Vec<(usize, usize)>,
+    /// `(from, to)`: history of period `−j` becomes that of period `−j − 1`
+    shift: Vec<(usize, usize)>,
+    blocks: BlockLowerTriangular,
+}
+
+impl Monodromy {
+    fn new(mesh: &Mesh, d: usize, entries: &[Entry]) -> Option<Self> {
+        let np = mesh.nodes() * d;
+        let last = mesh.nodes() - 1;
+        let coll_rows = mesh.intervals() * mesh.degree() * d;
+        // J1 triplets (rows: d initial-condition rows, then the collocation rows)
+        let mut j1: Vec<(u32, u32, f64)> = Vec::with_capacity(entries.len() + d);
+        // J0_j entries: (j, row, col, val)
+        let mut j0: Vec<(usize, u32, u32, f64)> = Vec::new();
+        for c in 0..d {
+            j1.push((c as u32, c as u32, 1.0));
+            j0.push((1, c as u32, (last * d + c) as u32, -1.0));
+        }
+        for e in entries {
+            if (e.row as usize) >= coll_rows || (e.col as usize) >= np {
+                continue;
+            }
+            let row = e.row + d as u32;
+            if e.wrap == 0 {
+                j1.push((row, e.col, e.val));
+            } else {
+                j0.push(((-e.wrap) as usize, row, e.col, e.val));
+            }
+        }
+        let kmax = j0.iter().map(|e| e.0).max().unwrap_or(1);
+        // referenced history nodes per period, closed under the shift
+        let mut refs: Vec<Vec<bool>> = vec![vec![false; np]; kmax + 1];
+        for e in &j0 {
+            refs[e.0][e.2 as usize] = true;
+        }
+        for j in (1..kmax).rev() {
+            let (head, tail) = refs.split_at_mut(j + 1);
+            for (r, next) in head[j].iter_mut().zip(&tail[0]) {
+                *r |= *next;
+            }
+        }
+        // state index of (j, col)
+        let mut index: Vec<Vec<usize>> = vec![vec![usize::MAX; np]; kmax + 1];
+        let mut ns = 0;
+        for j in 1..=kmax {
+            for c in 0..np {
+                if refs[j][c] {
+                    index[j][c] = ns;
+                    ns += 1;
+                }
+            }
+        }
+        if ns == 0 {
+            return None;
+        }
+        let mut touched = vec![false; ns];
+        let j0: Vec<(usize, usize, f64)> = j0
+            .iter()
+            .map(|e| {
+                let s = index[e.0][e.2 as usize];
+                touched[s] = true;
+                (e.1 as usize, s, e.3)
+            })
+            .collect();
+        let newest = (0..np)
+            .filter(|&r| index[1][r] != usize::MAX)
+            .map(|r| (r, index[1][r]))
+            .collect();
+        let mut shift = Vec::new();
+        for pair in index[1..].windows(2) {
+            for (&from, &to) in pair[0].iter().zip(&pair[1]) {
+                if from != usize::MAX && to != usize::MAX {
+                    shift.push((from, to));
+                }
+            }
+        }
+        let blocks = BlockLowerTriangular::new(mesh, d, &j1)?;
+        Some(Self {
+            np,
+            ns,
+            j0,
+            touched,
+            newest,
+            shift,
+            blocks,
+        })
+    }
+
+    /// All nonzero eigenvalues of the dense reduced monodromy (one solve with `J1` per state
+    /// element that `J0` touches).
+    fn dense(&self) -> Option<Vec<Complex64>> {
+        let (np, ns) = (self.np, self.ns);
+        // right-hand sides −J0_j[:, c], one per state element that J0 touches
+        let mut rhs = faer::Mat::<f64>::zeros(np, ns);
+        for &(r, s, v) in &self.j0 {
+            rhs[(r, s)] -= v;
+        }
+        self.blocks.solve_in_place(&mut rhs)?;
+        let mut m = faer::Mat::<f64>::zeros(ns, ns);
+        for &(r, t) in &self.newest {
+            for s in 0..ns {
+                if self.touched[s] {
+                    m[(t, s)] = rhs[(r, s)];
+                }
+            }
+        }
+        for &(from, to) in &self.shift {
+            m[(to, from)] = 1.0;
+        }
+        let eig = m.as_ref().eigenvalues().ok()?;
+        Some(
+            eig.into_iter()
+                .map(|c| Complex64::new(c.re, c.im))
+                .filter(|c| c.norm() > 0.0)
+                .collect(),
+        )
+    }
+
+    /// `out ← M v` (`work`: `np` scratch); `None` if the result is not finite.
+    fn apply(&self, v: &[f64], out: &mut [f64], work: &mut [f64]) -> Option<()> {
+        work.fill(0.0);
+        for &(r, s, val) in &self.j0 {
+            work[r] -= val * v[s];
+        }
+        self.blocks.solve_vec(work)?;
+        out.fill(0.0);
+        for &(r, t) in &self.newest {
+            out[t] = work[r];
+        }
+        for &(from, to) in &self.shift {
+            out[to] = v[from];
+        }
+        Some(())
+    }
+
+    /// The eigenvalues of modulus above [`ARNOLDI_RADIUS`] by Arnoldi's method (modified
+    /// Gram–Schmidt, reorthogonalised, from a fixed pseudo-random start): the Ritz values of
+    /// the growing Krylov basis are accepted when all of them above the radius and the next
+    /// [`ARNOLDI_GUARD`] below it have relative residual `|h_{k+1,k} y_k| ≤ ARNOLDI_TOL`; all
+    /// nonzero ones when the basis becomes invariant. `None` when the basis reaches
+    /// [`ARNOLDI_MAX`] unconverged or more than [`ARNOLDI_WANTED_MAX`] Ritz values lie above
+    /// the radius (the caller falls back to the dense route).
+    fn arnoldi(&self) -> Option<Vec<Complex64>> {
+        let n = self.ns;
+        let kmax = n.min(ARNOLDI_MAX);
+        let mut basis = vec![0.0; n * (kmax + 1)];
+        let mut h = faer::Mat::<f64>::zeros(kmax + 1, kmax);
+        // fixed start: splitmix64 in [−1, 1)
+        let mut seed: u64 = 0x9E37_79B9_7F4A_7C15;
+        for x in &mut basis[..n] {
+            seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = seed;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 31;
+            *x = (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0;
+        }
+        let norm0 = dot(&basis[..n], &basis[..n]).sqrt();
+        basis[..n].iter_mut().for_each(|x| *x /= norm0);
+        let mut work = vec![0.0; self.np];
+        let mut next_check = 16.min(kmax);
+        let mut hnorm2 = 0.0;
+        for j in 0..kmax {
+            let (done, rest) = basis.split_at_mut((j + 1) * n);
+            let w = &mut rest[..n];
+            self.apply(&done[j * n..], w, &mut work)?;
+            for _ in 0..2 {
+                for i in 0..=j {
+                    let vi = &done[i * n..(i + 1) * n];
+                    let c = dot(vi, w);
+                    h[(i, j)] += c;
+                    w.iter_mut().zip(vi).for_each(|(x, y)| *x -= c * y);
+                }
+            }
+            let beta = dot(w, w).sqrt();
+            hnorm2 += (0..=j).map(|i| h[(i, j)] * h[(i, j)]).sum::<f64>() + beta * beta;
+            let k = j + 1;
+            let invariant = beta <= 1e-14 * hnorm2.sqrt() || k == n;
+            if !invariant {
+                h[(k, j)] = beta;
+                w.iter_mut().for_each(|x| *x /= beta);
+            }
+            if !(invariant || k >= next_check) {
+                continue;
+            }
+            next_check = (k + 8).min(kmax);
+            let hk = h.as_ref().submatrix(0, 0, k, k).to_owned();
+            if invariant {
+                let eig = hk.as_ref().eigenvalues().ok()?;
+                return Some(
+                    eig.into_iter()
+                        .map(|c| Complex64::new(c.re, c.im))
+                        .filter(|c| c.norm() > 0.0)
+                        .collect(),
+                );
+            }
+            let eig = hk.as_ref().eigen().ok()?;
+            let (s, u) = (eig.S(), eig.U());
+            let mut ritz: Vec<(Complex64, f64)> = (0..k)
+                .map(|i| {
+                    let col = u.col(i);
+                    let norm = (0..k).map(|r| col[r].norm_sqr()).sum::<f64>().sqrt();
+                    let theta = Complex64::new(s[i].re, s[i].im);
+                    (theta, beta * col[k - 1].norm() / norm)
+                })
+                .collect();
+            ritz.sort_by(|a, b| b.0.norm().total_cmp(&a.0.norm()));
+            let wanted = ritz
+                .iter()
+                .take_while(|r| r.0.norm() > ARNOLDI_RADIUS)
+                .count();
+            if wanted > ARNOLDI_WANTED_MAX {
+                return None;
+            }
+            let need = wanted + ARNOLDI_GUARD;
+            if need < k
+                && ritz[..need]
+                    .iter()
+                    .all(|r| r.1 <= ARNOLDI_TOL * r.0.norm().max(1.0))
+            {
+                return Some(ritz[..wanted].iter().map(|r| r.0).collect());
+            }
+        }
+        None
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// `J1` as block lower triangular: per interval, the dense diagonal block (LU with partial
@@ -339,6 +560,35 @@ impl BlockLowerTriangular {
             }
         }
         Some(())
+    }
+}
+
+impl BlockLowerTriangular {
+    /// `x ← J1⁻¹ x` for one right-hand side; `None` if the result is not finite.
+    fn solve_vec(&self, x: &mut [f64]) -> Option<()> {
+        for (b, (a, perm)) in self.lu.iter().enumerate() {
+            let lo = self.starts[b];
+            let s = self.starts[b + 1] - lo;
+            let (e0, e1) = self.lower_ranges[b];
+            for &(r, c, v) in &self.lower[e0..e1] {
+                x[r] -= v * x[c];
+            }
+            let blk = &mut x[lo..lo + s];
+            for (i, &p) in perm.iter().enumerate() {
+                blk.swap(i, p);
+            }
+            for i in 0..s {
+                let row = &a[i * s..i * s + i];
+                let t: f64 = row.iter().zip(&blk[..i]).map(|(f, y)| f * y).sum();
+                blk[i] -= t;
+            }
+            for i in (0..s).rev() {
+                let row = &a[i * s + i + 1..(i + 1) * s];
+                let t: f64 = row.iter().zip(&blk[i + 1..]).map(|(f, y)| f * y).sum();
+                blk[i] = (blk[i] - t) / a[i * s + i];
+            }
+        }
+        x.iter().all(|v| v.is_finite()).then_some(())
     }
 }
 

@@ -62,8 +62,8 @@ use std::ops::{Add, Div, Mul, Neg, Sub};
 pub struct FoldOptions {
     /// Collocation, Newton, step control, mesh adaptation and `max_points` as for branches;
     /// `numerics.range` is the box in `p1`, `numerics.multipliers` computes Floquet
-    /// multipliers at every curve point (default false here: one dense eigenvalue problem per
-    /// point), and `numerics.step_max` is 0.05 (the points of a curve are the line a chart
+    /// multipliers at every curve point (default false here: an eigenvalue problem per point,
+    /// not needed to follow the curve), and `numerics.step_max` is 0.05 (the points of a curve are the line a chart
     /// draws; a branch's default is larger).
     pub numerics: Options,
     /// The box in `p2` (default `(−1e300, 1e300)`).

@@ -14,7 +14,7 @@
 //!   pattern changes; a continuation step factorises once, at its tangent prediction, and
 //!   takes chord steps; the step aims the prediction error and the tangent angle at targets);
 //! * [`floquet`](crate::floquet()) — Floquet multipliers from the same collocation Jacobian
-//!   (the discretised monodromy operator);
+//!   (the discretised monodromy operator; the dominant ones by Arnoldi, dense fallback);
 //! * special points along a branch: folds, period doublings, tori, the arrival at a Hopf
 //!   point; folds and period doublings refined as roots of test functions;
 //! * [`fold`] — folds of cycles continued in two parameters ([`GenericProblem2`],
@@ -76,7 +76,7 @@ pub use branch::{
     Branch, BranchPoint, Corrected, EndReason, HopfStart, Orbit, SpecialKind, SpecialPoint, Stats,
     continue_from_hopf, continue_orbit, correct, floquet, hopf_guess,
 };
-pub use floquet::Floquet;
+pub use floquet::{ARNOLDI_RADIUS, Floquet};
 pub use fold::{
     FoldCurve, FoldEnd, FoldOptions, FoldPoint, FoldTest, continue_fold, correct_fold, fold_test,
 };

@@ -163,7 +163,10 @@ fn floquet_multipliers_match_the_characteristic_equation() {
             checked += 1;
         }
         assert!(checked >= 1, "only {checked} multipliers checked");
-        eprintln!("tau {tau} p {p}: {:?}", &f.multipliers[..5]);
+        eprintln!(
+            "tau {tau} p {p}: {:?}",
+            f.multipliers.iter().take(5).collect::<Vec<_>>()
+        );
     }
 }
 
