@@ -69,6 +69,107 @@ impl LuGrePeriodic {
     fn is_t1(&self) -> bool {
         PARAM_NAMES[self.index] == "t1"
     }
+
+    /// The sliding equilibrium `(x, u, z)` of the (smoothed) law at `value` of the continued
+    /// parameter: `u = 0`, `z = vb g(vb) / (σ0 sqrt(vb² + ε²))`, `x = n0 (σ0 z + σ2 vb)`.
+    pub fn equilibrium(&self, value: f64) -> [f64; 3] {
+        let q = self.params_at(value);
+        let g = crate::friction::stribeck(&q, q.vb);
+        let z = q.vb * g / (q.sigma0 * (q.vb * q.vb + self.smoothing * self.smoothing).sqrt());
+        [q.n0 * (q.sigma0 * z + q.sigma2 * q.vb), 0.0, z]
+    }
+
+    /// The Hopf point of this problem's law near `h`, a Hopf point of the exact law (ε = 0,
+    /// where the smoothing changes nothing, `h` itself): `det Δ(iω; p) = 0` for the
+    /// characteristic matrix `Δ(λ) = λI − A − B e^{−λτ}` of the equilibrium, `A` and `B` the
+    /// exact (AD) derivatives of eq. (7) in the state and the delayed state there, solved for
+    /// `(p, ω)` by Newton (`∂/∂ω` exact, `∂/∂p` by a central difference) to 1e-13. The
+    /// smoothing moves a Hopf point by `O(ε²/vb²)` relative: 2–3e-8 at the upper Hopf points
+    /// of the paper's gains, up to 6.5e-6 at the lower ones (vb ≈ 0.02) for ε = 1e-4. `h`
+    /// unchanged where Newton does not converge to a point within 1e-3 of it.
+    pub fn hopf_near(&self, h: &HopfInRange) -> HopfInRange {
+        if self.smoothing == 0.0 {
+            return *h;
+        }
+        let ad = AutoDiffProblem(self.clone());
+        let nd = self.n_delays();
+        let one = Complex64::new(1.0, 0.0);
+        // det Δ(iω; p) and its ω derivative
+        let det = |p: f64, w: f64| -> (Complex64, Complex64) {
+            let x = self.equilibrium(p);
+            let xd: Vec<f64> = (0..nd).flat_map(|_| x).collect();
+            let (mut f, mut jx, mut jd, mut jp) = ([0.0; 3], [0.0; 9], vec![0.0; 9 * nd], [0.0; 3]);
+            periodic::Problem::derivatives(&ad, &x, &xd, p, &mut f, &mut jx, &mut jd, &mut jp);
+            let (mut tau, mut dt) = (vec![0.0; nd], vec![0.0; nd]);
+            self.delays(p, &mut tau, &mut dt);
+            let lam = Complex64::new(0.0, w);
+            let mut m = [[Complex64::new(0.0, 0.0); 3]; 3];
+            let mut dm = [[Complex64::new(0.0, 0.0); 3]; 3];
+            for r in 0..3 {
+                for c in 0..3 {
+                    let id = if r == c {
+                        one
+                    } else {
+                        Complex64::new(0.0, 0.0)
+                    };
+                    m[r][c] = lam * id - jx[3 * r + c];
+                    dm[r][c] = Complex64::new(0.0, 1.0) * id;
+                    for k in 0..nd {
+                        let e = (-lam * tau[k]).exp() * jd[9 * k + 3 * r + c];
+                        m[r][c] -= e;
+                        dm[r][c] += Complex64::new(0.0, tau[k]) * e;
+                    }
+                }
+            }
+            let det3 = |a: &[[Complex64; 3]; 3]| {
+                a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+                    - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+                    + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+            };
+            // d det / dω: the sum over columns of det with that column differentiated
+            let mut dd = Complex64::new(0.0, 0.0);
+            for c in 0..3 {
+                let mut a = m;
+                for r in 0..3 {
+                    a[r][c] = dm[r][c];
+                }
+                dd += det3(&a);
+            }
+            (det3(&m), dd)
+        };
+        let (mut p, mut w) = (h.param, h.omega);
+        for _ in 0..30 {
+            let (f, fw) = det(p, w);
+            let hp = 1e-6 * p.abs().max(1e-3);
+            let fp = (det(p + hp, w).0 - det(p - hp, w).0) / (2.0 * hp);
+            // [Re fp, Re fw; Im fp, Im fw] (dp, dw) = −(Re f, Im f)
+            let jac = fp.re * fw.im - fw.re * fp.im;
+            if !(jac.is_finite() && jac != 0.0) {
+                return *h;
+            }
+            let dp = -(f.re * fw.im - fw.re * f.im) / jac;
+            let dw = -(fp.re * f.im - f.re * fp.im) / jac;
+            p += dp;
+            w += dw;
+            if !(p.is_finite() && w.is_finite()) {
+                return *h;
+            }
+            if dp.abs() <= 1e-13 * p.abs().max(1e-3) && dw.abs() <= 1e-13 * w.abs() {
+                let near = (p - h.param).abs() <= 1e-3 * h.param.abs().max(1e-3)
+                    && (w - h.omega).abs() <= 1e-3 * h.omega.abs();
+                return if near {
+                    HopfInRange {
+                        param: p,
+                        omega: w,
+                        side: h.side,
+                    }
+                } else {
+                    *h
+                };
+            }
+        }
+        *h
+    }
 }
 
 impl GenericProblem for LuGrePeriodic {
@@ -198,7 +299,8 @@ pub struct OrbitSummary {
 pub struct LuGreBranch {
     /// Which Hopf point it starts from.
     pub start: HopfSide,
-    /// The parameter value of that Hopf point.
+    /// The parameter value of that Hopf point, of the smoothed law
+    /// ([`LuGrePeriodic::hopf_near`]).
     pub hopf_param: f64,
     /// Its frequency.
     pub omega: f64,
@@ -492,7 +594,13 @@ pub fn periodic_orbit_branches(
     let ad = AutoDiffProblem(problem.clone());
     let mut out = Vec::with_capacity(hopf.len());
     for h in hopf {
-        let start = hopf_start(&base, &h, opts)?;
+        // the branch starts at the Hopf point of the smoothed law, where its orbits emanate
+        // (the critical vector from the exact law's normal form there is close enough)
+        let mut start = hopf_start(&base, &h, opts)?;
+        let h = problem.hopf_near(&h);
+        start.param = h.param;
+        start.omega = h.omega;
+        start.equilibrium = problem.equilibrium(h.param).to_vec();
         let branch = periodic::continue_from_hopf(&ad, &start, &numerics)?;
         out.push(LuGreBranch {
             start: h.side,

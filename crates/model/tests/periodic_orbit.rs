@@ -6,7 +6,8 @@ use dde::DelaySystem;
 use integrator::{InitialFunction, Integrator, Method, Options as IntOptions};
 use model::criticality::{Branch as Side, CriticalityOptions, classify_hopf_point};
 use model::periodic_orbit::{
-    LuGreBranch, PeriodicOrbitError, PeriodicOrbitOptions, Start, periodic_orbit_branches,
+    LuGreBranch, LuGrePeriodic, PeriodicOrbitError, PeriodicOrbitOptions, Start,
+    periodic_orbit_branches,
 };
 use model::simulation::{HistorySnapshot, InitialHistory, SimulationOptions, simulate};
 use model::{LuGre, Params};
@@ -550,8 +551,9 @@ fn stick_slip_period_doublings_are_refined_on_any_mesh() {
 /// lower Hopf point and the one from the upper Hopf point are the same curve run both ways, so
 /// their refined period doublings must agree. At the one near vb = 0.01756 the correction at
 /// half the bracketing step needs more than chord steps from one LU; every period doubling is
-/// refined to a multiplier −1 (1e-8) and the two runs agree to 2e-6 (measured 2.5e-9 and
-/// 6.8e-7: the mesh adapts along each run's own path).
+/// refined to a multiplier −1 (to 1e-7; measured 4.9e-8 where the test function is steep and
+/// the parameter converged to 1e-10) and the two runs agree to 2e-6 (measured 2.5e-9 and
+/// 1.8e-6: the mesh adapts along each run's own path).
 #[test]
 fn period_doublings_agree_between_the_branches_from_both_hopf_points() {
     let p = Params {
@@ -563,7 +565,7 @@ fn period_doublings_agree_between_the_branches_from_both_hopf_points() {
     let pd = periodic::SpecialKind::PeriodDoubling;
     for s in bs.iter().flat_map(|b| &b.branch.special) {
         assert!(
-            s.kind != pd || (s.refined && s.residual.abs() < 1e-8),
+            s.kind != pd || (s.refined && s.residual.abs() < 1e-7),
             "{s:?}"
         );
     }
@@ -578,9 +580,9 @@ fn period_doublings_agree_between_the_branches_from_both_hopf_points() {
 
 /// The branch from the lower Hopf point at t1 = 0.3, kc1 = 1 (ε = 1e-4, L = 40) runs up through
 /// the fold near vb = 0.4614 and down to the upper Hopf point, where it passes through zero
-/// amplitude (the parameter turns there): it ends at that Hopf point, reports it as such and
-/// not as a fold (to 1e-6; measured 2.4e-8), and has the folds of the branch from the upper
-/// Hopf point (to 1e-6; measured 4.9e-8).
+/// amplitude (the parameter turns there): it ends at that Hopf point of the smoothed law,
+/// reports it as such and not as a fold (to 1e-9; measured 2.8e-12), and has the folds of the
+/// branch from the upper Hopf point (to 1e-6; measured 4.9e-8).
 #[test]
 fn a_branch_ends_where_it_passes_through_the_other_hopf_point() {
     let p = Params {
@@ -605,7 +607,7 @@ fn a_branch_ends_where_it_passes_through_the_other_hopf_point() {
         special_params(upper, periodic::SpecialKind::Fold)
     );
     assert!(
-        (param - upper.hopf_param).abs() < 1e-6,
+        (param - upper.hopf_param).abs() < 1e-9,
         "{param} vs {}",
         upper.hopf_param
     );
@@ -814,4 +816,124 @@ fn mesh_tol_raises_the_intervals_and_the_fold_converges() {
             .iter()
             .all(|p| p.orbit.mesh.intervals() == 16)
     );
+}
+
+/// The Hopf points of the smoothed law (`LuGrePeriodic::hopf_near`, the characteristic
+/// equation at its equilibrium) are where the collocated branches of the other Hopf point end
+/// (extrapolated from their orbits): two independent routes. At the lower Hopf points the
+/// smoothing ε = 1e-4 moves them by more than 1e-6 from the exact law's, so the check
+/// separates the two laws.
+#[test]
+fn branches_end_at_the_hopf_points_of_the_smoothed_law() {
+    for kc1 in [4.0, 9.0] {
+        let p = paper(kc1);
+        let bs = smoothed_branches(&p, Start::All, (0.02, 0.6), 40);
+        assert_eq!(bs.len(), 2, "kc1 {kc1}");
+        let exact = model::periodic_orbit::hopf_points(
+            &Params { vb: 0.02, ..p },
+            &PeriodicOrbitOptions {
+                range: (0.02, 0.6),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        for (b, other) in [(&bs[0], &bs[1]), (&bs[1], &bs[0])] {
+            let periodic::EndReason::Hopf { param } = b.branch.end else {
+                panic!("kc1 {kc1}: end {:?}", b.branch.end);
+            };
+            let law = exact
+                .iter()
+                .map(|h| h.param)
+                .min_by(|a, c| (a - param).abs().total_cmp(&(c - param).abs()))
+                .unwrap();
+            eprintln!(
+                "kc1 {kc1}: branch from {:.12} ends at {param:.12}; smoothed Hopf {:.12}, exact law {law:.12}",
+                b.hopf_param, other.hopf_param
+            );
+            assert!(
+                (param - other.hopf_param).abs() < 1e-9,
+                "kc1 {kc1}: {param} vs {}",
+                other.hopf_param
+            );
+        }
+        let lower = bs
+            .iter()
+            .map(|b| b.hopf_param)
+            .fold(f64::INFINITY, f64::min);
+        let law = exact.iter().map(|h| h.param).fold(f64::INFINITY, f64::min);
+        assert!((lower - law).abs() > 1e-6, "kc1 {kc1}: {lower} vs {law}");
+        // as ε → 0 the characteristic-equation Newton lands on the exact law's Hopf points
+        // (the stability crate's critical velocities)
+        let nearly_exact = LuGrePeriodic::new(Params { vb: 0.02, ..p }, "vb", 1e-9).unwrap();
+        for h in &exact {
+            let m = nearly_exact.hopf_near(h);
+            assert!(
+                (m.param - h.param).abs() < 1e-12 && (m.omega - h.omega).abs() < 1e-11,
+                "kc1 {kc1}: {m:?} vs {h:?}"
+            );
+        }
+    }
+}
+
+/// Next to the small hysteresis loops of stick–slip cycles a fold and a period doubling can
+/// fall into one continuation step; both are refined. At t1 = 1.5, kc1 = 3 (ε = 1e-4, L = 80)
+/// the branches from both Hopf points run over the same curve with its folds near vb = 0.0352
+/// and 0.0372 and four period doublings; on the upper one the doubling at 0.03601 shares its
+/// step with the fold at 0.03523. The two runs agree to 1e-5 (measured 3e-11, 3e-8, 4.7e-6,
+/// 2e-7: the mesh adapts along each run's own path).
+#[test]
+fn a_fold_and_a_period_doubling_in_one_step_are_both_refined() {
+    let p = Params {
+        t1: 1.5,
+        ..paper(3.0)
+    };
+    let bs = smoothed_branches(&p, Start::All, (0.005, 1.0), 80);
+    assert_eq!(bs.len(), 2);
+    let pd = periodic::SpecialKind::PeriodDoubling;
+    let at: Vec<Vec<f64>> = bs.iter().map(|b| special_params(b, pd)).collect();
+    let same_step = bs
+        .iter()
+        .flat_map(|b| {
+            let s = &b.branch.special;
+            s.iter().filter(move |a| {
+                a.kind == pd
+                    && s.iter()
+                        .any(|f| f.kind == periodic::SpecialKind::Fold && f.after == a.after)
+            })
+        })
+        .count();
+    eprintln!("period doublings {at:?}, {same_step} in a fold's step");
+    assert!(
+        same_step >= 1,
+        "no period doubling in a fold's step: {at:?}"
+    );
+    assert_eq!(at[0].len(), 4, "{at:?}");
+    assert_eq!(at[1].len(), 4, "{at:?}");
+    for (a, b) in at[0].iter().zip(&at[1]) {
+        assert!((a - b).abs() < 1e-5, "{at:?}");
+    }
+    for s in bs.iter().flat_map(|b| &b.branch.special) {
+        assert!(s.kind != pd || s.refined, "{s:?}");
+    }
+}
+
+/// At t1 = 3, kc1 = 1 (ε = 1e-4, L = 80) the stick–slip part of the upper branch has five
+/// period doublings between its small folds; at the end of the step that brackets the one
+/// near vb = 0.0242 no nontrivial multiplier above the Arnoldi radius is real (the one that
+/// crosses −1 has just left as half of a complex pair), which the refinement must accept.
+/// Every one is refined to a multiplier −1.
+#[test]
+fn stick_slip_period_doublings_at_a_long_delay_are_refined() {
+    let p = Params {
+        t1: 3.0,
+        ..paper(1.0)
+    };
+    let bs = smoothed_branches(&p, Start::Upper, (0.005, 1.0), 80);
+    let pd = periodic::SpecialKind::PeriodDoubling;
+    let at = special_params(&bs[0], pd);
+    eprintln!("period doublings {at:?}");
+    assert!(at.len() >= 4, "{at:?}");
+    for s in bs[0].branch.special.iter().filter(|s| s.kind == pd) {
+        assert!(s.refined && s.residual.abs() < 1e-7, "{s:?}");
+    }
 }

@@ -991,14 +991,17 @@ fn run<P: Problem + ?Sized>(
         // the parameter turning where the orbit's size has a minimum, small against the
         // largest orbit of the branch: the branch passing through a Hopf point (the
         // amplitude through zero; a fold of cycles has no minimum of the size there). It ends
-        // at the Hopf point, extrapolated from the two points before the passage.
+        // at the Hopf point, extrapolated from the three points around the passage.
         if let [.., before, last] = points.as_slice() {
             let (sb, sl, sn) = (before.orbit.size(), last.orbit.size(), orbit.size());
             if last.tangent_param * par(&tn) < 0.0 && sl < sb && sl < sn && sl < 0.2 * largest {
                 let sp = extrapolated_hopf(
                     points.len() - 1,
-                    (before.orbit.param, sb),
-                    (last.orbit.param, sl),
+                    &[
+                        (before.orbit.param, sb),
+                        (last.orbit.param, sl),
+                        (orbit.param, sn),
+                    ],
                     last.orbit.period,
                 );
                 let ph = sp.param;
@@ -1008,17 +1011,24 @@ fn run<P: Problem + ?Sized>(
         }
         let fl = opts.multipliers.then(|| c.floquet(&yn)).flatten();
         let prev = points.last();
-        let mut kind = None;
         let idx = points.len() - 1;
-        // fold: sign change of the parameter component of the tangent
+        // fold: sign change of the parameter component of the tangent; period doubling or
+        // torus: what crossed the unit circle (both can happen within one step, next to a fold
+        // of stick–slip cycles)
+        let mut kinds = Vec::new();
         if let Some(prev) = prev {
             if prev.tangent_param * par(&tn) < 0.0 {
-                kind = Some(SpecialKind::Fold);
-            } else if let (Some(fa), Some(fb)) = (&prev.floquet, &fl) {
-                kind = crossing(fa, fb);
+                kinds.push(SpecialKind::Fold);
+            }
+            if let (Some(fa), Some(fb)) = (&prev.floquet, &fl)
+                && let Some(k) = crossing(fa, fb)
+            {
+                kinds.push(k);
             }
         }
-        if let Some(k) = kind {
+        let kind = kinds.first().copied();
+        let mut passage = None;
+        for k in kinds {
             let mut sp = refine(
                 &mut c,
                 &states[idx],
@@ -1033,21 +1043,24 @@ fn run<P: Problem + ?Sized>(
             // a turn whose refined orbit has shrunk far below both bracketing points: the
             // branch passing through a Hopf point there (a fold of cycles keeps the size of
             // its neighbours); the branch ends at that point
-            let passage = sp.kind == SpecialKind::Fold
+            if sp.kind == SpecialKind::Fold
                 && sp
                     .orbit
                     .as_ref()
-                    .is_some_and(|o| o.size() < 0.25 * points[idx].orbit.size().min(orbit.size()));
-            if passage {
+                    .is_some_and(|o| o.size() < 0.25 * points[idx].orbit.size().min(orbit.size()))
+            {
                 sp.kind = SpecialKind::Hopf;
                 sp.multiplier = Complex64::new(0.0, 0.0);
                 sp.residual = sp.orbit.as_ref().map_or(f64::NAN, |o| o.size());
                 sp.orbit = None;
-                let ph = sp.param;
+                passage = Some(sp.param);
                 special.push(sp);
-                break EndReason::Hopf { param: ph };
+                break;
             }
             special.push(sp);
+        }
+        if let Some(ph) = passage {
+            break EndReason::Hopf { param: ph };
         }
         let size = orbit.size();
         largest = largest.max(size);
@@ -1073,9 +1086,12 @@ fn run<P: Problem + ?Sized>(
             );
         }
         if points.len() > 3 && size < hopf_amp && size < prev_size {
-            let pa = states[states.len() - 2].last().copied().unwrap_or(p);
             let period = points.last().map(|p| p.orbit.period).unwrap_or(f64::NAN);
-            let sp = extrapolated_hopf(points.len() - 1, (pa, prev_size), (p, size), period);
+            let nodes: Vec<(f64, f64)> = points[points.len() - 3..]
+                .iter()
+                .map(|b| (b.orbit.param, b.orbit.size()))
+                .collect();
+            let sp = extrapolated_hopf(points.len() - 1, &nodes, period);
             let ph = sp.param;
             special.push(sp);
             break EndReason::Hopf { param: ph };
@@ -1122,20 +1138,26 @@ fn real_below_minus_one(f: &Floquet) -> usize {
         .count()
 }
 
-/// The arrival at a Hopf point after branch point `after`, extrapolated from two orbits
-/// `(parameter, size)` near it: the amplitude squared is linear in the parameter there (on
-/// both sides of a passage through it), so its zero is the Hopf point.
-fn extrapolated_hopf(
-    after: usize,
-    (pa, sa): (f64, f64),
-    (pb, sb): (f64, f64),
-    period: f64,
-) -> SpecialPoint {
-    let (a2, b2) = (sa * sa, sb * sb);
-    let param = if (a2 - b2).abs() > 0.0 {
-        pb - b2 * (pb - pa) / (b2 - a2)
-    } else {
-        pb
+/// The arrival at a Hopf point after branch point `after`, extrapolated from the orbits
+/// `(parameter, size)` nearest it (two or three): the amplitude squared `a²` is a smooth
+/// function of the parameter there, linear at the Hopf point and the same on both sides of a
+/// passage through it, so the parameter is interpolated as a polynomial in `a²` through the
+/// nodes (inverse interpolation; nodes whose `a²` agree to 1e-6 count once) and evaluated at
+/// `a² = 0`. With three nodes the error is of the order of the product of their `a²`.
+fn extrapolated_hopf(after: usize, nodes: &[(f64, f64)], period: f64) -> SpecialPoint {
+    let mut q: Vec<(f64, f64)> = nodes.iter().map(|&(p, a)| (a * a, p)).collect();
+    q.sort_by(|x, y| x.0.total_cmp(&y.0));
+    q.dedup_by(|later, earlier| (later.0 - earlier.0).abs() <= 1e-6 * later.0);
+    let param = match q.as_slice() {
+        [] => f64::NAN,
+        [(_, p)] => *p,
+        [(s0, p0), (s1, p1)] => p0 - s0 * (p1 - p0) / (s1 - s0),
+        [(s0, p0), (s1, p1), (s2, p2), ..] => {
+            let d01 = (p1 - p0) / (s1 - s0);
+            let d12 = (p2 - p1) / (s2 - s1);
+            let d012 = (d12 - d01) / (s2 - s0);
+            p0 - s0 * d01 + s0 * s1 * d012
+        }
     };
     SpecialPoint {
         kind: SpecialKind::Hopf,
@@ -1145,7 +1167,7 @@ fn extrapolated_hopf(
         orbit: None,
         multiplier: Complex64::new(0.0, 0.0),
         refined: false,
-        residual: sb,
+        residual: q.first().map_or(f64::NAN, |n| n.0.sqrt()),
     }
 }
 
@@ -1318,7 +1340,9 @@ fn refine<P: Problem + ?Sized>(
                 SpecialKind::Fold => Some((t[ip], Complex64::new(1.0, 0.0), 0)),
                 SpecialKind::PeriodDoubling => {
                     let f = c.floquet(y)?;
-                    let m = f.closest_real(-1.0)?;
+                    // no real multiplier above the Arnoldi radius (all complex there): as if
+                    // one were at 0, inside the circle
+                    let m = f.closest_real(-1.0).unwrap_or(0.0);
                     Some((m + 1.0, Complex64::new(m, 0.0), real_below_minus_one(&f)))
                 }
                 SpecialKind::Torus | SpecialKind::Hopf => None,

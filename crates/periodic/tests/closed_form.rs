@@ -20,6 +20,14 @@ use std::f64::consts::PI;
 
 struct Circle {
     tau: f64,
+    /// the radial term `p(1 − p) − |x|²` of [`isola`] instead of `−p(|x|² − 1)`
+    isola: bool,
+}
+
+/// `x' = J R(τ) x(t − τ) + (p(1 − p) − |x|²) x`: circles of radius `sqrt(p(1 − p))`, `T = 2π`,
+/// between the Hopf points `p = 0` and `p = 1`.
+fn isola(tau: f64) -> Circle {
+    Circle { tau, isola: true }
 }
 
 impl GenericProblem for Circle {
@@ -35,7 +43,12 @@ impl GenericProblem for Circle {
     }
     fn rhs_generic<T: Scalar>(&self, x: &[T], xd: &[T], p: T, f: &mut [T]) {
         let (c, s) = (self.tau.cos(), self.tau.sin());
-        let r = (x[0] * x[0] + x[1] * x[1] - 1.0) * p;
+        let r2 = x[0] * x[0] + x[1] * x[1];
+        let r = if self.isola {
+            r2 - p * (-p + 1.0)
+        } else {
+            (r2 - 1.0) * p
+        };
         f[0] = -(xd[0] * s + xd[1] * c) - r * x[0];
         f[1] = xd[0] * c - xd[1] * s - r * x[1];
     }
@@ -74,7 +87,7 @@ fn errors(o: &Orbit) -> (f64, f64) {
 }
 
 fn solve(tau: f64, intervals: usize, degree: usize) -> Orbit {
-    let prob = AutoDiffProblem(Circle { tau });
+    let prob = AutoDiffProblem(Circle { tau, isola: false });
     let mesh = Mesh::uniform(intervals, degree);
     correct(&prob, &guess(&mesh, 1.0), &Options::default())
         .unwrap()
@@ -133,7 +146,7 @@ fn char_root(tau: f64, p: f64, mut l: Complex64) -> Option<Complex64> {
 #[test]
 fn floquet_multipliers_match_the_characteristic_equation() {
     for (tau, p) in [(0.5, 0.05), (1.5, 0.1), (7.3, 0.2)] {
-        let prob = AutoDiffProblem(Circle { tau });
+        let prob = AutoDiffProblem(Circle { tau, isola: false });
         let mesh = Mesh::uniform(40, 4);
         let o = correct(&prob, &guess(&mesh, p), &Options::default())
             .unwrap()
@@ -173,7 +186,10 @@ fn floquet_multipliers_match_the_characteristic_equation() {
 #[test]
 fn a_branch_in_the_damping_parameter_keeps_the_circle() {
     // the circle solves the DDE for every p: continuation in p keeps T = 2π and the profile
-    let prob = AutoDiffProblem(Circle { tau: 0.5 });
+    let prob = AutoDiffProblem(Circle {
+        tau: 0.5,
+        isola: false,
+    });
     let mesh = Mesh::uniform(20, 4);
     let opts = Options {
         range: (0.5, 2.0),
@@ -196,7 +212,10 @@ fn a_branch_in_the_damping_parameter_keeps_the_circle() {
 
 #[test]
 fn bad_options_are_errors() {
-    let prob = AutoDiffProblem(Circle { tau: 0.5 });
+    let prob = AutoDiffProblem(Circle {
+        tau: 0.5,
+        isola: false,
+    });
     let mesh = Mesh::uniform(8, 4);
     let g = guess(&mesh, 1.0);
     for opts in [
@@ -243,4 +262,58 @@ fn bad_options_are_errors() {
         correct(&prob, &bad, &Options::default()),
         Err(PeriodicError::NotFinite)
     ));
+}
+
+/// A branch from p = 0.5 towards the Hopf point p = 1 ends there, the Hopf point extrapolated
+/// from the orbits nearest it by inverse quadratic interpolation in a²: where the branch
+/// passes through zero amplitude (the parameter turns at a minimum of the size, 0.0104 here)
+/// to 1e-9, and where the size falls below `hopf_amplitude` = 0.05 to 2e-7 (the error is of
+/// the order of the product of the nodes' a²; at L = 40 measured 5e-11 and 6.8e-8).
+#[test]
+fn a_branch_ends_at_the_hopf_point_it_runs_into() {
+    let prob = AutoDiffProblem(isola(0.7));
+    let mesh = Mesh::uniform(40, 4);
+    let mut g = guess(&mesh, 0.5);
+    g.profile.iter_mut().for_each(|v| *v *= 0.5);
+    g.period = 2.0 * PI;
+    for (hopf_amplitude, tol, passage) in [(1e-7, 1e-9, true), (0.05, 2e-7, false)] {
+        let opts = Options {
+            range: (-0.5, 1.5),
+            step: 0.05,
+            step_max: 0.2,
+            hopf_amplitude,
+            ..Options::default()
+        };
+        let b = continue_orbit(&prob, &g, 1.0, &opts).unwrap();
+        let sp = b.special.last().expect("a special point");
+        assert_eq!(sp.kind, periodic::SpecialKind::Hopf, "{:?}", b.special);
+        assert!(matches!(b.end, periodic::EndReason::Hopf { param } if param == sp.param));
+        assert!(
+            (sp.param - 1.0).abs() < tol,
+            "amplitude {hopf_amplitude}: Hopf point at {} (size {})",
+            sp.param,
+            sp.residual
+        );
+        // which rule ended it: the passage at a size minimum (0.0104) far above the threshold,
+        // or the size below the threshold with the parameter still rising
+        let rising = b
+            .points
+            .windows(2)
+            .all(|w| w[1].orbit.param > w[0].orbit.param);
+        if passage {
+            assert!(sp.residual > 1e-3, "{}", sp.residual);
+        } else {
+            assert!(sp.residual < hopf_amplitude && rising, "{}", sp.residual);
+        }
+        // every orbit on the way is the circle of radius sqrt(p (1 - p))
+        for pt in &b.points {
+            let p = pt.orbit.param;
+            let r = (p * (1.0 - p)).max(0.0).sqrt();
+            assert!(
+                (pt.orbit.size() - r).abs() < 1e-6,
+                "p {p}: {} vs {r}",
+                pt.orbit.size()
+            );
+        }
+    }
 }
