@@ -84,9 +84,10 @@ impl LuGrePeriodic {
     /// characteristic matrix `Δ(λ) = λI − A − B e^{−λτ}` of the equilibrium, `A` and `B` the
     /// exact (AD) derivatives of eq. (7) in the state and the delayed state there, solved for
     /// `(p, ω)` by Newton (`∂/∂ω` exact, `∂/∂p` by a central difference) to 1e-13. The
-    /// smoothing moves a Hopf point by `O(ε²/vb²)` relative: 2–3e-8 at the upper Hopf points
-    /// of the paper's gains, up to 6.5e-6 at the lower ones (vb ≈ 0.02) for ε = 1e-4. `h`
-    /// unchanged where Newton does not converge to a point within 1e-3 of it.
+    /// smoothing moves the Hopf points of the paper's gains, for ε = 1e-4, by 2–3e-8 at the
+    /// upper ones, 1.2–6.5e-6 at the lower ones near vb = 0.02–0.04 (kc1 = 4 … 9) and 1.1e-4
+    /// at the lower one of kc1 = 1 (vb ≈ 0.0084). `h` unchanged where Newton does not converge
+    /// to a point within 10 % of it.
     pub fn hopf_near(&self, h: &HopfInRange) -> HopfInRange {
         if self.smoothing == 0.0 {
             return *h;
@@ -155,8 +156,8 @@ impl LuGrePeriodic {
                 return *h;
             }
             if dp.abs() <= 1e-13 * p.abs().max(1e-3) && dw.abs() <= 1e-13 * w.abs() {
-                let near = (p - h.param).abs() <= 1e-3 * h.param.abs().max(1e-3)
-                    && (w - h.omega).abs() <= 1e-3 * h.omega.abs();
+                let near = (p - h.param).abs() <= 0.1 * h.param.abs().max(1e-3)
+                    && (w - h.omega).abs() <= 0.1 * h.omega.abs();
                 return if near {
                     HopfInRange {
                         param: p,

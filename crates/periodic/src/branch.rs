@@ -1028,6 +1028,20 @@ fn run<P: Problem + ?Sized>(
         }
         let kind = kinds.first().copied();
         let mut passage = None;
+        // a turn across which the orbit's deviation from its mean changes sign is the branch
+        // passing through zero amplitude (a Hopf point, whose orbits come back shifted by half
+        // a period); a fold of cycles keeps the deviation's sign. The branch ends at the Hopf
+        // point, extrapolated from the orbits around the turn.
+        if kind == Some(SpecialKind::Fold) && deviation_product(&points[idx].orbit, &orbit) < 0.0 {
+            let sp = extrapolated_hopf(
+                idx,
+                &turn_nodes(&points, idx, &orbit),
+                points[idx].orbit.period,
+            );
+            let ph = sp.param;
+            special.push(sp);
+            break EndReason::Hopf { param: ph };
+        }
         for k in kinds {
             let mut sp = refine(
                 &mut c,
@@ -1049,10 +1063,18 @@ fn run<P: Problem + ?Sized>(
                     .as_ref()
                     .is_some_and(|o| o.size() < 0.25 * points[idx].orbit.size().min(orbit.size()))
             {
-                sp.kind = SpecialKind::Hopf;
-                sp.multiplier = Complex64::new(0.0, 0.0);
-                sp.residual = sp.orbit.as_ref().map_or(f64::NAN, |o| o.size());
-                sp.orbit = None;
+                if sp.refined {
+                    sp.kind = SpecialKind::Hopf;
+                    sp.multiplier = Complex64::new(0.0, 0.0);
+                    sp.residual = sp.orbit.as_ref().map_or(f64::NAN, |o| o.size());
+                    sp.orbit = None;
+                } else {
+                    // the refinement did not converge (its last orbit may have collapsed onto
+                    // the equilibrium, a solution at any parameter): extrapolate from the
+                    // orbits around the turn
+                    let nodes = turn_nodes(&points, idx, &orbit);
+                    sp = extrapolated_hopf(idx, &nodes, points[idx].orbit.period);
+                }
                 passage = Some(sp.param);
                 special.push(sp);
                 break;
@@ -1087,7 +1109,11 @@ fn run<P: Problem + ?Sized>(
         }
         if points.len() > 3 && size < hopf_amp && size < prev_size {
             let period = points.last().map(|p| p.orbit.period).unwrap_or(f64::NAN);
-            let nodes: Vec<(f64, f64)> = points[points.len() - 3..]
+            // an orbit a thousand times smaller than the one before it has collapsed onto the
+            // equilibrium (a solution at any parameter), not reached the Hopf point: the
+            // three orbits before it are the nodes
+            let n = points.len() - usize::from(size < 1e-3 * prev_size);
+            let nodes: Vec<(f64, f64)> = points[n - 3..n]
                 .iter()
                 .map(|b| (b.orbit.param, b.orbit.size()))
                 .collect();
@@ -1136,6 +1162,42 @@ fn real_below_minus_one(f: &Floquet) -> usize {
     f.nontrivial()
         .filter(|m| m.norm() > 1.0 && m.im.abs() <= 1e-9 * m.norm() && m.re < 0.0)
         .count()
+}
+
+/// `(parameter, size)` of the accepted points `idx − 1`, `idx` and the new orbit around a turn,
+/// without an orbit a thousand times smaller than the largest of them (one collapsed onto the
+/// equilibrium, a solution at any parameter).
+fn turn_nodes(points: &[BranchPoint], idx: usize, orbit: &Orbit) -> Vec<(f64, f64)> {
+    let mut nodes: Vec<(f64, f64)> = points[idx.saturating_sub(1)..]
+        .iter()
+        .map(|b| (b.orbit.param, b.orbit.size()))
+        .collect();
+    nodes.push((orbit.param, orbit.size()));
+    let big = nodes.iter().fold(0.0f64, |m, n| m.max(n.1));
+    nodes.retain(|n| n.1 >= 1e-3 * big);
+    nodes
+}
+
+/// `Σ_c ∫ (a_c(s) − ā_c)(b_c(s) − b̄_c) ds` over 64 points of the period (each orbit on its own
+/// mesh): negative when `b`'s deviation from its mean is that of `a` reversed.
+fn deviation_product(a: &Orbit, b: &Orbit) -> f64 {
+    const K: usize = 64;
+    let d = a.dim;
+    let (mut xa, mut xb) = (vec![0.0; K * d], vec![0.0; K * d]);
+    for k in 0..K {
+        let s = k as f64 / K as f64;
+        a.eval(s, &mut xa[k * d..(k + 1) * d]);
+        b.eval(s, &mut xb[k * d..(k + 1) * d]);
+    }
+    let mut sum = 0.0;
+    for c in 0..d {
+        let ma = (0..K).map(|k| xa[k * d + c]).sum::<f64>() / K as f64;
+        let mb = (0..K).map(|k| xb[k * d + c]).sum::<f64>() / K as f64;
+        sum += (0..K)
+            .map(|k| (xa[k * d + c] - ma) * (xb[k * d + c] - mb))
+            .sum::<f64>();
+    }
+    sum
 }
 
 /// The arrival at a Hopf point after branch point `after`, extrapolated from the orbits
