@@ -768,7 +768,7 @@ pub fn correct<P: Problem + ?Sized>(
     })
 }
 
-/// Floquet multipliers of a periodic solution (see [`crate::floquet`]).
+/// Floquet multipliers of a periodic solution (see [`crate::floquet`](mod@crate::floquet)).
 pub fn floquet<P: Problem + ?Sized>(prob: &P, orbit: &Orbit) -> Result<Floquet, PeriodicError> {
     check_orbit(prob, orbit)?;
     let mut c = Corrector::new(prob, orbit.mesh.clone(), &Options::default());

@@ -62,12 +62,12 @@ pub struct SimulationOptions {
     /// Initial history.
     pub initial: InitialHistory,
     /// Per-segment summaries: for each stretch of constant parameters `[s_k, s_{k+1}]` of the
-    /// schedule, summarise `[s_k + segment_settle, s_{k+1}]` into [`Simulation::segments`]
+    /// schedule, summarise `[s_k + segment_settle, s_{k+1}]` into [`Simulation::segments`](super::Simulation::segments)
     /// (`None`: no per-segment summaries).
     pub segment_settle: Option<f64>,
-    /// [`Simulation::final_history`] covers at least this long before the end, beyond the
+    /// [`Simulation::final_history`](super::Simulation::final_history) covers at least this long before the end, beyond the
     /// largest delay of the run (a continuation that goes on to a longer delay needs that much
-    /// history) [0].
+    /// history) (default 0).
     pub history_span: f64,
 }
 
@@ -139,7 +139,7 @@ pub enum SimulationError {
 /// The stretches of constant parameters of a validated schedule: `(start time, params)`.
 pub type Segments = Vec<(f64, Params)>;
 
-/// Validate the inputs of [`simulate`] and return the parameter segments.
+/// Validate the inputs of [`simulate`](super::simulate) and return the parameter segments.
 pub fn validate_inputs(
     p: &Params,
     schedule: &[ScheduleChange],
