@@ -556,11 +556,21 @@ fn stick_slip_period_doublings_are_refined_on_any_mesh() {
 /// 1.8e-6: the mesh adapts along each run's own path).
 #[test]
 fn period_doublings_agree_between_the_branches_from_both_hopf_points() {
-    let p = Params {
-        t1: 0.3,
-        ..paper(6.0)
-    };
-    let bs = smoothed_branches(&p, Start::All, (0.005, 1.0), 40);
+    both_way_doublings(0.3, 6.0, 40, 2, 2e-6);
+}
+
+/// The branches from both Hopf points of `paper(kc1)` at `t1` (ε = 1e-4, `intervals`), the
+/// same curve run both ways: each has `count` period doublings, every one refined to a
+/// multiplier −1 (1e-7), and they agree between the two runs to `tol`.
+fn both_way_doublings(
+    t1: f64,
+    kc1: f64,
+    intervals: usize,
+    count: usize,
+    tol: f64,
+) -> Vec<LuGreBranch> {
+    let p = Params { t1, ..paper(kc1) };
+    let bs = smoothed_branches(&p, Start::All, (0.005, 1.0), intervals);
     assert_eq!(bs.len(), 2);
     let pd = periodic::SpecialKind::PeriodDoubling;
     for s in bs.iter().flat_map(|b| &b.branch.special) {
@@ -570,12 +580,13 @@ fn period_doublings_agree_between_the_branches_from_both_hopf_points() {
         );
     }
     let at: Vec<Vec<f64>> = bs.iter().map(|b| special_params(b, pd)).collect();
-    eprintln!("period doublings {at:?}");
-    assert_eq!(at[0].len(), 2, "{at:?}");
-    assert_eq!(at[1].len(), 2, "{at:?}");
+    eprintln!("t1 {t1}, kc1 {kc1}: period doublings {at:?}");
+    assert_eq!(at[0].len(), count, "{at:?}");
+    assert_eq!(at[1].len(), count, "{at:?}");
     for (a, b) in at[0].iter().zip(&at[1]) {
-        assert!((a - b).abs() < 2e-6, "{at:?}");
+        assert!((a - b).abs() < tol, "{at:?}");
     }
+    bs
 }
 
 /// The branch from the lower Hopf point at t1 = 0.3, kc1 = 1 (ε = 1e-4, L = 40 and 80) runs up
@@ -584,8 +595,8 @@ fn period_doublings_agree_between_the_branches_from_both_hopf_points() {
 /// that Hopf point of the smoothed law, reports it as such and not as a fold (to 1e-9;
 /// measured 1.6e-11 and 1.3e-12), and has the folds of the branch from the upper Hopf point
 /// (to 1e-6; measured 4.9e-8). At L = 80 the turn falls on the step into the smallest orbit
-/// (7e-4), which neither the refined fold nor a minimum of the size between accepted points
-/// shows: the reversal of the orbit's deviation from its mean does.
+/// (7e-4), whose refinement does not converge; the reversal of the orbit's deviation from its
+/// mean across the turn shows the passage on either mesh.
 #[test]
 fn a_branch_ends_where_it_passes_through_the_other_hopf_point() {
     let p = Params {
@@ -889,14 +900,8 @@ fn branches_end_at_the_hopf_points_of_the_smoothed_law() {
 /// it).
 #[test]
 fn a_fold_and_a_period_doubling_in_one_step_are_both_refined() {
-    let p = Params {
-        t1: 1.5,
-        ..paper(3.0)
-    };
-    let bs = smoothed_branches(&p, Start::All, (0.005, 1.0), 80);
-    assert_eq!(bs.len(), 2);
+    let bs = both_way_doublings(1.5, 3.0, 80, 4, 5e-5);
     let pd = periodic::SpecialKind::PeriodDoubling;
-    let at: Vec<Vec<f64>> = bs.iter().map(|b| special_params(b, pd)).collect();
     let same_step = bs
         .iter()
         .flat_map(|b| {
@@ -908,19 +913,7 @@ fn a_fold_and_a_period_doubling_in_one_step_are_both_refined() {
             })
         })
         .count();
-    eprintln!("period doublings {at:?}, {same_step} in a fold's step");
-    assert!(
-        same_step >= 1,
-        "no period doubling in a fold's step: {at:?}"
-    );
-    assert_eq!(at[0].len(), 4, "{at:?}");
-    assert_eq!(at[1].len(), 4, "{at:?}");
-    for (a, b) in at[0].iter().zip(&at[1]) {
-        assert!((a - b).abs() < 5e-5, "{at:?}");
-    }
-    for s in bs.iter().flat_map(|b| &b.branch.special) {
-        assert!(s.kind != pd || s.refined, "{s:?}");
-    }
+    assert!(same_step >= 1, "no period doubling in a fold's step");
 }
 
 /// At t1 = 3, kc1 = 1 (ε = 1e-4, L = 80) the stick–slip part of the upper branch has five

@@ -130,7 +130,8 @@ pub enum EndReason {
         /// The parameter of the first point outside.
         param: f64,
     },
-    /// The amplitude fell below [`Options::hopf_amplitude`]: a Hopf point of the equilibrium.
+    /// A Hopf point of the equilibrium: the amplitude fell below [`Options::hopf_amplitude`],
+    /// or the branch passed through zero amplitude (a turn across which the orbit reverses).
     Hopf {
         /// The extrapolated parameter of the Hopf point.
         param: f64,
@@ -924,8 +925,6 @@ fn run<P: Problem + ?Sized>(
     let mut states: Vec<Vec<f64>> = Vec::new();
     let first_orbit = template.with(&y_first);
     let size0 = first_orbit.size();
-    // the largest orbit of the branch so far
-    let mut largest = size0;
     let hopf_amp = if opts.hopf_amplitude > 0.0 {
         opts.hopf_amplitude
     } else {
@@ -988,27 +987,6 @@ fn run<P: Problem + ?Sized>(
             break EndReason::LeftRange { param: p };
         }
         let orbit = template.with(&yn);
-        // the parameter turning where the orbit's size has a minimum, small against the
-        // largest orbit of the branch: the branch passing through a Hopf point (the
-        // amplitude through zero; a fold of cycles has no minimum of the size there). It ends
-        // at the Hopf point, extrapolated from the three points around the passage.
-        if let [.., before, last] = points.as_slice() {
-            let (sb, sl, sn) = (before.orbit.size(), last.orbit.size(), orbit.size());
-            if last.tangent_param * par(&tn) < 0.0 && sl < sb && sl < sn && sl < 0.2 * largest {
-                let sp = extrapolated_hopf(
-                    points.len() - 1,
-                    &[
-                        (before.orbit.param, sb),
-                        (last.orbit.param, sl),
-                        (orbit.param, sn),
-                    ],
-                    last.orbit.period,
-                );
-                let ph = sp.param;
-                special.push(sp);
-                break EndReason::Hopf { param: ph };
-            }
-        }
         let fl = opts.multipliers.then(|| c.floquet(&yn)).flatten();
         let prev = points.last();
         let idx = points.len() - 1;
@@ -1027,11 +1005,10 @@ fn run<P: Problem + ?Sized>(
             }
         }
         let kind = kinds.first().copied();
-        let mut passage = None;
         // a turn across which the orbit's deviation from its mean changes sign is the branch
         // passing through zero amplitude (a Hopf point, whose orbits come back shifted by half
-        // a period); a fold of cycles keeps the deviation's sign. The branch ends at the Hopf
-        // point, extrapolated from the orbits around the turn.
+        // a period; the turn lies at the passage); a fold of cycles keeps the deviation's sign.
+        // The branch ends at the Hopf point, extrapolated from the orbits around the turn.
         if kind == Some(SpecialKind::Fold) && deviation_product(&points[idx].orbit, &orbit) < 0.0 {
             let sp = extrapolated_hopf(
                 idx,
@@ -1054,38 +1031,9 @@ fn run<P: Problem + ?Sized>(
                 &mut stats,
             );
             sp.after = idx;
-            // a turn whose refined orbit has shrunk far below both bracketing points: the
-            // branch passing through a Hopf point there (a fold of cycles keeps the size of
-            // its neighbours); the branch ends at that point
-            if sp.kind == SpecialKind::Fold
-                && sp
-                    .orbit
-                    .as_ref()
-                    .is_some_and(|o| o.size() < 0.25 * points[idx].orbit.size().min(orbit.size()))
-            {
-                if sp.refined {
-                    sp.kind = SpecialKind::Hopf;
-                    sp.multiplier = Complex64::new(0.0, 0.0);
-                    sp.residual = sp.orbit.as_ref().map_or(f64::NAN, |o| o.size());
-                    sp.orbit = None;
-                } else {
-                    // the refinement did not converge (its last orbit may have collapsed onto
-                    // the equilibrium, a solution at any parameter): extrapolate from the
-                    // orbits around the turn
-                    let nodes = turn_nodes(&points, idx, &orbit);
-                    sp = extrapolated_hopf(idx, &nodes, points[idx].orbit.period);
-                }
-                passage = Some(sp.param);
-                special.push(sp);
-                break;
-            }
             special.push(sp);
         }
-        if let Some(ph) = passage {
-            break EndReason::Hopf { param: ph };
-        }
         let size = orbit.size();
-        largest = largest.max(size);
         let prev_size = points.last().map(|p| p.orbit.size()).unwrap_or(size);
         points.push(BranchPoint {
             orbit,
