@@ -46,6 +46,7 @@
 mod history;
 mod linalg;
 mod radau;
+pub mod root;
 mod solver;
 mod tableau;
 

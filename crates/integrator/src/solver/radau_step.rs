@@ -12,6 +12,7 @@ use super::{Integrator, Options, Trial, Vec2};
 use crate::history::dense_value;
 use crate::linalg::{inverse3, inverse3_complex, lu_factor, lu_solve};
 use crate::radau::RadauTableau;
+use crate::root::itp;
 use dde::DelaySystem;
 
 /// Tableau, iteration matrices and controller memory of the Radau IIA stepper.
@@ -445,7 +446,7 @@ impl<S: DelaySystem> Integrator<S> {
     }
 
     /// Where the switching function `σ` of the system changes sign inside the trial step
-    /// (checked at `t` and the stage nodes `y + z_i`, located by bisection on the trial
+    /// (checked at `t` and the stage nodes `y + z_i`, bracketed to 1e-14 by [`crate::root::itp`] on the trial
     /// polynomial `ra.dense`, or with `predicted` on the previous step's polynomial
     /// extrapolated, which gave the starting values `z_i`): the fraction `θ ∈ (0, 1)` of the
     /// step just past the first zero, or `None` if there is none or it lies within `1e-4 h` of either end (the previous step landed
@@ -472,12 +473,12 @@ impl<S: DelaySystem> Integrator<S> {
             let c = ra.tab.c[i];
             let si = self.sys.switching(t + c * h, &self.ytmp)?;
             if lo.1 * si < 0.0 {
-                bracket = Some((lo.0, c, lo.1));
+                bracket = Some((lo, (c, si)));
                 break;
             }
             lo = (c, si);
         }
-        let (mut a, mut b, sa) = bracket?;
+        let (lo, hi) = bracket?;
         // the state at the fraction m of the step: on the trial's polynomial, or (predicted)
         // on the previous step's, extrapolated
         let (dense, off, scale) = if predicted {
@@ -485,24 +486,14 @@ impl<S: DelaySystem> Integrator<S> {
         } else {
             (&ra.dense[..self.dense.len()], 0.0, 1.0)
         };
-        for _ in 0..60 {
-            let m = 0.5 * (a + b);
-            if m <= a || m >= b {
-                break;
-            }
+        let (sys, ytmp) = (&self.sys, &mut self.ytmp);
+        let switching_at = |m: f64| {
             for q in 0..d {
-                self.ytmp[q] = dense_value(dense, d, q, off + m * scale);
+                ytmp[q] = dense_value(dense, d, q, off + m * scale);
             }
-            let sm = self.sys.switching(t + m * h, &self.ytmp)?;
-            if sm * sa > 0.0 {
-                a = m
-            } else {
-                b = m
-            }
-            if b - a <= 1e-14 {
-                break;
-            }
-        }
+            sys.switching(t + m * h, ytmp)
+        };
+        let (_, b) = itp(switching_at, lo, hi, 1e-14)?;
         // a kink within 1e-4 h of either end changes the step's polynomial by O((1e-4 h)²):
         // not worth a step (and a kink at the very start is the one the last step landed on)
         let tiny = 64.0 * f64::EPSILON * t.abs().max(1.0);

@@ -2,11 +2,13 @@
 //! decay), accumulated step by step from the dense output.
 
 use integrator::StepView;
+use integrator::root::itp;
 
 /// Steady-state summary over an analysis window `[a, b]`.
 ///
 /// Extremes are exact up to the dense output: interior extrema of `x` and `u` are located as
-/// sign changes of the dense derivative and refined by bisection. The stick fraction is the
+/// sign changes of the dense derivative and bracketed to about 1e-15 of the step by the ITP
+/// method ([`integrator::root::itp`]). The stick fraction is the
 /// measure of `{|vr| ≤ stick_tol}` by the midpoint rule on 8 sub-intervals per step; the
 /// mean of `x` integrates the dense polynomials exactly.
 ///
@@ -220,15 +222,23 @@ impl Accumulator {
             // sample to sample, so a drift of the mean between steps cannot hide a crossing
             let below = horner(px, th_end) < m;
             if self.below == Some(true) && !below && self.crossings.len() < MAX_CROSSINGS {
-                let (mut l, mut r) = (prev_th, th_end);
+                let mut l = prev_th;
                 if horner(px, l) >= m {
                     l = th_lo;
                 }
-                for _ in 0..50 {
-                    let c = 0.5 * (l + r);
-                    if horner(px, c) < m { l = c } else { r = c }
-                }
-                let th = 0.5 * (l + r);
+                let th = match (horner(px, l) - m, horner(px, th_end) - m) {
+                    // x − m rises from below the mean to 0 exactly at the panel end
+                    (_, 0.0) => th_end,
+                    (fl, fr) if fl < 0.0 => {
+                        let width = (th_end - l) * ROOT_WIDTH;
+                        let f = |th| Some(horner(px, th) - m);
+                        let (l, r) = itp(f, (l, fl), (th_end, fr), width).unwrap_or((l, th_end));
+                        0.5 * (l + r)
+                    }
+                    // x at the step start already on or above the mean (the mean moved
+                    // since the last sample below it): the crossing is no later than there
+                    _ => l,
+                };
                 self.crossings
                     .push((step.t_prev + th * h, m, horner_slope(px, th) / h));
             }
@@ -315,23 +325,24 @@ pub(super) fn antiderivative<const N: usize>(p: &[f64; N], th: f64) -> f64 {
         * th
 }
 
-/// A root of `p'` in `[lo, hi]` where it changes sign, by bisection.
+/// A root of `p'` in `[lo, hi]` where it changes sign: the midpoint of its bracket by
+/// [`integrator::root::itp`].
 pub(super) fn slope_root<const N: usize>(p: &[f64; N], lo: f64, hi: f64) -> Option<f64> {
     let (fl, fh) = (horner_slope(p, lo), horner_slope(p, hi));
     if hi <= lo || fl == 0.0 || fl.signum() == fh.signum() {
         return None;
     }
-    let (mut l, mut r) = (lo, hi);
-    for _ in 0..50 {
-        let c = 0.5 * (l + r);
-        if horner_slope(p, c).signum() == fl.signum() {
-            l = c
-        } else {
-            r = c
-        }
-    }
+    let (l, r) = itp(
+        |th| Some(horner_slope(p, th)),
+        (lo, fl),
+        (hi, fh),
+        (hi - lo) * ROOT_WIDTH,
+    )?;
     Some(0.5 * (l + r))
 }
+
+/// Relative width to which the roots on a step are bracketed (what 50 bisections give).
+const ROOT_WIDTH: f64 = 1.0 / (1u64 << 50) as f64;
 
 pub(super) fn empty_summary() -> Summary {
     Summary {
