@@ -125,21 +125,34 @@ pub(crate) fn dense_monomials(coef: &[f64], d: usize, i: usize) -> [f64; 8] {
             0.0,
         ];
     }
+    if w == 8 {
+        // the width of Radau and DOP853: the loops below unroll
+        return nested_to_monomials::<8>(coef, d, i);
+    }
+    nested_to_monomials::<0>(coef, d, i)
+}
+
+/// [`dense_monomials`] for `W` nested coefficients (0: `coef.len() / d`), by Horner's scheme
+/// on the nested form: `p ← r_k + φ_k p` with `φ_k = θ` (even `k`) or `1 − θ` (odd `k`), so a
+/// shift of `p` up by one degree or `p_m − p_{m−1}` (the top coefficient of `p` is 0 at each
+/// stage, its degree being below 7).
+#[inline]
+fn nested_to_monomials<const W: usize>(coef: &[f64], d: usize, i: usize) -> [f64; 8] {
+    let w = if W == 0 { coef.len() / d } else { W };
     let mut p = [0.0; 8];
     p[0] = coef[(w - 1) * d + i];
     for k in (0..w - 1).rev() {
-        // p ← r_k + φ_k p with φ_k = θ (even k) or 1 − θ (odd k)
-        let mut q = [0.0; 8];
-        for m in 0..7 {
-            if k % 2 == 0 {
-                q[m + 1] += p[m];
-            } else {
-                q[m] += p[m];
-                q[m + 1] -= p[m];
+        if k % 2 == 0 {
+            for m in (1..8).rev() {
+                p[m] = p[m - 1];
+            }
+            p[0] = 0.0;
+        } else {
+            for m in (1..8).rev() {
+                p[m] -= p[m - 1];
             }
         }
-        q[0] += coef[k * d + i];
-        p = q;
+        p[0] += coef[k * d + i];
     }
     p
 }

@@ -207,7 +207,7 @@ impl<S: DelaySystem> Integrator<S> {
         // Every buffer is re-sliced to its exact length so that, with `s` and `d` known at
         // compile time, the index arithmetic below needs no bounds checks and unrolls; the
         // three Kronecker products are [`kron_apply`] on arrays of `d` values (on the LuGre
-        // benchmark runs 22–24 % fewer instructions per job than loops over single entries,
+        // benchmark runs about 22 % fewer instructions per job than loops over single entries,
         // with the same sums in the same order, so the same bits).
         let npairs = (s - 1) / 2;
         let t_mat = &ra.tab.t[..s * s];
