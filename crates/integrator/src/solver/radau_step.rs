@@ -424,11 +424,12 @@ impl<S: DelaySystem> Integrator<S> {
     }
 
     /// Where the switching function `σ` of the system changes sign inside the trial step
-    /// (checked at `t` and the stage nodes `y + z_i`, bracketed to 1e-14 by [`crate::root::itp`] on the trial
-    /// polynomial `ra.dense`, or with `predicted` on the previous step's polynomial
-    /// extrapolated, which gave the starting values `z_i`): the fraction `θ ∈ (0, 1)` of the
-    /// step just past the first zero, or `None` if there is none or it lies within `1e-4 h` of either end (the previous step landed
-    /// on it, or the kink is too close to the end to matter).
+    /// (checked at `t` and the stage nodes `y + z_i`, bracketed to 1e-14 by
+    /// [`crate::root::itp`] on the trial polynomial `ra.dense`, or with `predicted` on the
+    /// previous step's polynomial extrapolated, which gave the starting values `z_i`): the
+    /// fraction `θ ∈ (0, 1)` of the step just past the first zero, or `None` if there is none
+    /// or it lies within `1e-4 h` of either end (the previous step landed on it, or the kink
+    /// is too close to the end to matter).
     fn radau_kink(&mut self, ra: &RadauState, h: f64, predicted: bool) -> Option<f64> {
         let (d, t, s) = (self.d, self.t, ra.tab.s);
         let sig0 = self.sys.switching(t, &self.y)?;

@@ -8,9 +8,9 @@ use integrator::root::itp;
 ///
 /// Extremes are exact up to the dense output: interior extrema of `x` and `u` are located as
 /// sign changes of the dense derivative and bracketed to about 1e-15 of the step by the ITP
-/// method ([`integrator::root::itp`]). The stick fraction is the
-/// measure of `{|vr| ≤ stick_tol}` by the midpoint rule on 8 sub-intervals per step; the
-/// mean of `x` integrates the dense polynomials exactly.
+/// method ([`integrator::root::itp`]). The stick fraction is the measure of
+/// `{|vr| ≤ stick_tol}` by the midpoint rule on 8 sub-intervals per step; the mean of `x`
+/// integrates the dense polynomials exactly.
 ///
 /// `period`: upward crossings of `x` through its window mean `m` are detected on line against
 /// the running mean `m(t)` of `x` over `[a, t]` and moved to the final mean by one Newton
