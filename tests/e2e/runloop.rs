@@ -67,6 +67,16 @@ fn saved_jobs(msg: &str) -> u64 {
         .unwrap_or_else(|| panic!("no job count in: {msg}"))
 }
 
+/// Whether process `pid` holds a `flock` (Linux's /proc/locks), seen without taking the lock.
+fn holds_a_flock(pid: u32) -> bool {
+    std::fs::read_to_string("/proc/locks").is_ok_and(|locks| {
+        locks.lines().any(|l| {
+            let f: Vec<&str> = l.split_whitespace().collect();
+            f.get(1) == Some(&"FLOCK") && f.get(4) == Some(&pid.to_string().as_str())
+        })
+    })
+}
+
 fn lock_held(dir: &Path) -> bool {
     dir.join(".lock-shard-0-of-1").exists()
 }
@@ -157,7 +167,8 @@ fn sigterm_saves_the_rows_of_a_light_kind_whose_writer_runs_jobs() {
 
 /// A second run of the same shard into the same directory is refused cleanly while the first
 /// runs; another shard of the same count runs concurrently; after the first ends, the shard
-/// can be resumed.
+/// can be resumed. The first run is paused (SIGSTOP) as soon as it holds its lock, so the
+/// checks do not race its end.
 #[test]
 fn one_writer_per_shard_other_shards_run_concurrently() {
     let d = scratch("lock");
@@ -166,7 +177,16 @@ fn one_writer_per_shard_other_shards_run_concurrently() {
     let out = d.join("ds");
     let o_s = out.to_str().unwrap();
     let first = spawn(&["run", c, "--out", o_s, "--shard", "0/2", "--threads", "1"]);
-    wait_for("the lock", || out.join(".lock-shard-0-of-2").exists());
+    let t0 = Instant::now();
+    while !holds_a_flock(first.id()) {
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "timed out waiting for the lock"
+        );
+        std::thread::sleep(Duration::from_micros(200));
+    }
+    signal(&first, "-STOP");
+    assert!(out.join(".lock-shard-0-of-2").exists());
     let o = stickslip(&["run", c, "--out", o_s, "--shard", "0/2", "--resume"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(
@@ -181,6 +201,7 @@ fn one_writer_per_shard_other_shards_run_concurrently() {
     // The other half of the array writes into the same directory meanwhile.
     let o = stickslip(&["run", c, "--out", o_s, "--shard", "1/2", "-q"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    signal(&first, "-CONT");
     let (status, msg) = finish(first);
     assert_eq!(status, Some(0), "{msg}");
     let whole = d.join("whole");
