@@ -150,27 +150,29 @@ impl Accumulator {
             // quartic dense output (Dormand–Prince, Rodas4): the same arithmetic on five
             // coefficients as before DOP853's degree 7 came
             let q = |p: &Poly| -> [f64; 5] { std::array::from_fn(|k| p[k]) };
-            self.observe_poly(step, &q(&px), &q(&pu));
+            self.observe_poly(step.t_prev, step.t, &q(&px), &q(&pu));
         } else {
-            self.observe_poly(step, &px, &pu);
+            self.observe_poly(step.t_prev, step.t, &px, &pu);
         }
     }
 
-    /// [`Self::observe`] with the monomial coefficients of x and u on the step.
+    /// [`Self::observe`] with the monomial coefficients of x and u on the step
+    /// `[t_prev, t]` (in θ = (s − t_prev)/(t − t_prev) ∈ [0, 1]).
     pub(super) fn observe_poly<const N: usize>(
         &mut self,
-        step: &StepView,
+        t_prev: f64,
+        t: f64,
         px: &[f64; N],
         pu: &[f64; N],
     ) {
-        let lo = step.t_prev.max(self.a);
-        let hi = step.t.min(self.b);
+        let lo = t_prev.max(self.a);
+        let hi = t.min(self.b);
         if hi <= lo && !(hi == lo && lo == self.a && !self.seen) {
             return;
         }
         self.seen = true;
-        let h = step.t - step.t_prev;
-        let at = |s: f64| (s - step.t_prev) / h;
+        let h = t - t_prev;
+        let at = |s: f64| (s - t_prev) / h;
         let (th_lo, th_hi) = (at(lo), at(hi));
         // endpoints and interior extrema of x (where x' changes sign) and u (where u' does)
         for (s, th) in [(lo, th_lo), (hi, th_hi)] {
@@ -178,7 +180,7 @@ impl Accumulator {
             self.note_u(horner(pu, th));
         }
         if let Some(th) = slope_root(px, th_lo, th_hi) {
-            self.note_x(step.t_prev + th * h, horner(px, th));
+            self.note_x(t_prev + th * h, horner(px, th));
         }
         if let Some(th) = slope_root(pu, th_lo, th_hi) {
             self.note_u(horner(pu, th));
@@ -240,7 +242,7 @@ impl Accumulator {
                     _ => l,
                 };
                 self.crossings
-                    .push((step.t_prev + th * h, m, horner_slope(px, th) / h));
+                    .push((t_prev + th * h, m, horner_slope(px, th) / h));
             }
             self.below = Some(below);
             prev_th = th_end;
@@ -375,4 +377,59 @@ pub(super) fn envelope_decays(d: [f64; 3], floor: f64) -> bool {
         return d3 < 0.5 * d1;
     }
     (d1 * d3 - d2 * d2) / den < 0.05 * d3
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// x with the monomial coefficients `x` on `[t_prev, t]`, u = 0 (far from vb = 10: no
+    /// sticking anywhere).
+    fn step(acc: &mut Accumulator, t_prev: f64, t: f64, x: [f64; 3]) {
+        acc.observe_poly(t_prev, t, &x, &[0.0; 3]);
+    }
+
+    fn accumulator() -> Accumulator {
+        Accumulator::new(0.0, 10.0, 10.0, 1e-6, 0.0)
+    }
+
+    #[test]
+    fn an_upward_crossing_inside_a_step_is_located_on_its_polynomial() {
+        let mut acc = accumulator();
+        // x = −θ on [0, 1]: below its starting value (the mean there) from the first panel
+        step(&mut acc, 0.0, 1.0, [0.0, -1.0, 0.0]);
+        assert!(acc.crossings.is_empty());
+        assert_eq!(acc.below, Some(true));
+        // running mean −1/2; x = −1 + 2θ on [1, 2] meets it at θ = 1/4
+        step(&mut acc, 1.0, 2.0, [-1.0, 2.0, 0.0]);
+        assert_eq!(acc.crossings.len(), 1);
+        let (t, m, slope) = acc.crossings[0];
+        assert!((t - 1.25).abs() < 1e-13, "{t}");
+        assert_eq!(m, -0.5);
+        assert!((slope - 2.0).abs() < 1e-12, "{slope}");
+    }
+
+    #[test]
+    fn a_mean_that_fell_past_x_between_steps_gives_the_crossing_at_the_step_start() {
+        let mut acc = accumulator();
+        step(&mut acc, 0.0, 1.0, [0.0, 0.0, 0.0]);
+        assert_eq!(acc.below, Some(false));
+        // a deep dip below the mean 0, ending at x = −0.1: below at every panel end
+        step(&mut acc, 1.0, 2.0, [0.0, -12.0, 11.9]);
+        assert!(acc.crossings.is_empty());
+        assert_eq!(acc.below, Some(true));
+        let m = (-6.0 + 11.9 / 3.0) / 2.0;
+        assert!((acc.integral / acc.elapsed - m).abs() < 1e-14);
+        // the dip pulled the mean to m ≈ −1.02, below where x continues (−0.1 rising): x
+        // was last seen below the old mean and starts this step above the new one
+        step(&mut acc, 2.0, 3.0, [-0.1, 0.1, 0.0]);
+        assert_eq!(acc.crossings.len(), 1);
+        let (t, m_then, slope) = acc.crossings[0];
+        assert_eq!(t, 2.0);
+        assert!((m_then - m).abs() < 1e-14);
+        assert!((slope - 0.1).abs() < 1e-14, "{slope}");
+        // no second crossing while x stays above
+        step(&mut acc, 3.0, 4.0, [0.0, 0.1, 0.0]);
+        assert_eq!(acc.crossings.len(), 1);
+    }
 }
