@@ -7,19 +7,24 @@
 //!   continuous extension serving as the history;
 //! * [`Method::Rosenbrock`] — Rodas4, L-stable and stiffly accurate, linearly implicit with the
 //!   analytic Jacobian `∂f/∂x(t)`, delayed terms explicit through the history;
-//! * [`Method::Auto`] (default) — Dormand–Prince, switching to Rodas4 while Hairer's stiffness
-//!   test says the explicit method is stability-limited, and back.
+//! * [`Method::Auto`] — Dormand–Prince, switching to Rodas4 while Hairer's stiffness test says
+//!   the explicit method is stability-limited, and back.
 //! * [`Method::Explicit8`] — DOP853, order 8 with the order-7 continuous extension (`contd8`,
 //!   three more evaluations per step) as the history; [`Method::Auto8`] — DOP853 switching to
 //!   Rodas4 like `Auto`. Fewer steps at tight tolerances where the explicit method is
 //!   accuracy-limited, no gain where it is stability-limited (docs/perf/integrator.md).
-//! * [`Method::Radau`] — Radau IIA collocation with 5 stages (order 9, stage order 5,
+//! * [`Method::Radau`] (default) — Radau IIA collocation with 5 stages (order 9, stage order 5,
 //!   L-stable, stiffly accurate; Hairer's `radau`): simplified Newton with the analytic
 //!   Jacobian, split by the real block diagonalisation of `A⁻¹` into one real and two complex
-//!   `d × d` systems; the degree-5 collocation polynomial is the history. Its steps end just
-//!   past the zeros of [`dde::DelaySystem::switching`] (kinks of `f`, LuGre: `vr = 0`). On
-//!   the 1000-unit LuGre benchmark runs the fastest of the methods at equal error, at
-//!   tolerances from 1e-4 to 1e-10 (docs/perf/integrator.md).
+//!   `d × d` systems; the degree-5 collocation polynomial is the history. On the 1000-unit
+//!   LuGre benchmark runs the fastest of the methods at equal error, at tolerances from 1e-4
+//!   to 1e-10 (docs/perf/integrator.md).
+//!
+//! [`Method::Radau`], [`Method::Explicit`] and [`Method::Explicit8`] end their steps just past
+//! the zeros of [`dde::DelaySystem::switching`] (kinks of `f`, LuGre: `vr = 0`): an explicit
+//! step across a sign change is redone to end there, Radau shortens its trial before or after
+//! the Newton iteration. Rodas4 and the switching methods step across them (landing did not
+//! reduce Rodas4's error and cost `Auto` and `Auto8` 10–12 % more evaluations).
 //!
 //! Steps are limited to the smallest delay, so stages never reach into the unknown part of
 //! the solution; the history is a ring buffer over `[t − τmax, t]`; the derivative jumps at

@@ -288,6 +288,7 @@ pub(crate) fn delay_combinations(delays: &[f64], order: usize) -> Vec<f64> {
 }
 
 /// How a trial step ended.
+#[derive(PartialEq, Eq)]
 enum Trial {
     Accepted,
     Rejected,
@@ -363,6 +364,9 @@ pub struct Integrator<S: DelaySystem> {
     radau: Option<Box<RadauState>>,
     /// `h` was set to end a step exactly at a point (just past a kink): not to be stretched.
     h_exact: bool,
+    /// The step size the controller proposed before an explicit step was shortened to land on
+    /// a kink (0: none; Radau keeps its own).
+    h_unshortened: f64,
 }
 
 impl<S: DelaySystem> Integrator<S> {
@@ -417,6 +421,7 @@ impl<S: DelaySystem> Integrator<S> {
             dfdt: vec![0.0; d],
             radau: (opts.method == Method::Radau).then(|| Box::new(RadauState::new(d, &opts))),
             h_exact: false,
+            h_unshortened: 0.0,
             sys,
             opts,
         };
@@ -461,6 +466,7 @@ impl<S: DelaySystem> Integrator<S> {
         self.stiff_steps = 0;
         self.nonstiff_steps = 0;
         self.rodas_first_step = true;
+        self.h_unshortened = 0.0;
         if let Some(ra) = self.radau.as_mut() {
             ra.restart();
         }
@@ -690,6 +696,29 @@ impl<S: DelaySystem> Integrator<S> {
                 (Method::Radau, _) => self.radau_step(h),
                 _ => self.dopri_step(h),
             };
+            // the explicit methods land on kinks too (Radau does inside its trial): an
+            // accepted trial across which the switching function changes sign is redone,
+            // ending just past the zero. Not Rodas4 (it did not reduce its error) nor the
+            // explicit phases of `Auto` / `Auto8` (10–12 % more evaluations over the sweep
+            // ranges, at no better error): docs/perf/integrator.md.
+            let explicit = matches!(self.opts.method, Method::Explicit | Method::Explicit8);
+            let trial = if trial == Trial::Accepted && explicit {
+                if let Some(b) = self.kink_in_trial(h) {
+                    self.stats.kinks += 1;
+                    self.h_unshortened = self.h_unshortened.max(self.h);
+                    self.h = b * h;
+                    self.h_exact = true;
+                    Trial::Rejected
+                } else {
+                    if self.h_unshortened > h {
+                        self.h = self.h.max(self.h_unshortened.min(8.0 * self.h));
+                    }
+                    self.h_unshortened = 0.0;
+                    trial
+                }
+            } else {
+                trial
+            };
             match trial {
                 Trial::Accepted => {
                     nonfinite_streak = false;
@@ -748,6 +777,31 @@ impl<S: DelaySystem> Integrator<S> {
             }
         }
         self.status.clone()
+    }
+}
+
+impl<S: DelaySystem> Integrator<S> {
+    /// Where the switching function changes sign between the ends of the trial step (`y` at
+    /// `t`, `y1` at `t + h`), bracketed to 1e-14 of the step by ITP on its dense output:
+    /// the fraction just past the zero, or `None` (no change, or within 1e-4 of either end).
+    fn kink_in_trial(&mut self, h: f64) -> Option<f64> {
+        let (d, t) = (self.d, self.t);
+        let s0 = self.sys.switching(t, &self.y)?;
+        let s1 = self.sys.switching(t + h, &self.y1)?;
+        if s0 * s1 >= 0.0 {
+            return None;
+        }
+        let (lo, hi) = ((0.0, s0), (1.0, s1));
+        let (sys, ytmp, dense) = (&self.sys, &mut self.ytmp, &self.dense);
+        let switching_at = |m: f64| {
+            for q in 0..d {
+                ytmp[q] = dense_value(dense, d, q, m);
+            }
+            sys.switching(t + m * h, ytmp)
+        };
+        let (_, b) = crate::root::itp(switching_at, lo, hi, 1e-14)?;
+        let tiny = 64.0 * f64::EPSILON * t.abs().max(1.0);
+        (b * h > tiny && (1e-4..=1.0 - 1e-4).contains(&b)).then_some(b)
     }
 }
 

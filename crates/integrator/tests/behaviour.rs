@@ -415,10 +415,10 @@ fn fixed_dimension_and_generic_steppers_agree() {
 
 /// `x' = −x(t − 1) + |t − k|` with the switching function `t − k`: for kinks anywhere in
 /// the last tenth before the breakpoint t = 1 (where the step to the breakpoint would be
-/// stretched), Radau lands on the kink and goes on (once it retried the same trial until the
-/// step budget ran out).
+/// stretched), Radau and the explicit methods land on the kink and go on (Radau once retried
+/// the same trial until the step budget ran out).
 #[test]
-fn radau_kinks_just_before_a_breakpoint_are_landed_on() {
+fn kinks_just_before_a_breakpoint_are_landed_on() {
     #[derive(Clone)]
     struct KinkAt(f64);
     impl DelaySystem for KinkAt {
@@ -439,10 +439,13 @@ fn radau_kinks_just_before_a_breakpoint_are_landed_on() {
             Some(t - self.0)
         }
     }
-    for i in 0..100 {
+    for (method, i) in [Method::Radau, Method::Explicit, Method::Explicit8]
+        .into_iter()
+        .flat_map(|m| (0..100).map(move |i| (m, i)))
+    {
         let k = 0.9 + 0.001 * i as f64;
         let o = Options {
-            method: Method::Radau,
+            method,
             max_steps: 5000,
             ..Options::default()
         };
@@ -455,10 +458,22 @@ fn radau_kinks_just_before_a_breakpoint_are_landed_on() {
                 x1 = s.y[0];
             }
         });
-        assert_eq!(st, Status::Ok, "kink at {k}: {:?}", it.stats());
-        assert!(it.stats().steps < 200, "kink at {k}: {:?}", it.stats());
+        assert_eq!(st, Status::Ok, "{method:?}, kink at {k}: {:?}", it.stats());
+        assert!(
+            it.stats().steps < 200,
+            "{method:?}, kink at {k}: {:?}",
+            it.stats()
+        );
+        assert!(
+            it.stats().kinks >= 1,
+            "{method:?}, kink at {k}: {:?}",
+            it.stats()
+        );
         let exact = (k * k + (1.0 - k) * (1.0 - k)) / 2.0;
-        assert!((x1 - exact).abs() < 1e-8, "kink at {k}: {x1} vs {exact}");
+        assert!(
+            (x1 - exact).abs() < 1e-8,
+            "{method:?}, kink at {k}: {x1} vs {exact}"
+        );
     }
 }
 

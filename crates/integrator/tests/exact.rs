@@ -216,64 +216,71 @@ fn radau_on_a_stiff_linear_dde_is_accurate_at_large_steps() {
 }
 
 /// `u'' = −u` (u = cos t) and `y' = |u|`: the right-hand side has a kink wherever u = 0, and
-/// `y = ∫|cos| = 2k + (−1)^k sin t`, k = ⌊(t + π/2)/π⌋, is only C¹ there. With the switching
-/// function σ = u the Radau steps end on the kinks, the error stays at the tolerance, and the
-/// work is smaller than for the same system without σ (whose steps straddle the kinks).
-#[test]
-fn radau_steps_end_on_the_kinks_of_the_right_hand_side() {
-    use dde::{DelaySystem, Status};
-    #[derive(Clone)]
-    struct AbsCos {
-        announce_kinks: bool,
+/// `y = ∫|cos| = 2k + (−1)^k sin t`, k = ⌊(t + π/2)/π⌋, is only C¹ there; with
+/// `announce_kinks` the switching function is σ = u.
+#[derive(Clone)]
+struct AbsCos {
+    announce_kinks: bool,
+}
+
+impl dde::DelaySystem for AbsCos {
+    fn dim(&self) -> usize {
+        3
     }
-    impl DelaySystem for AbsCos {
-        fn dim(&self) -> usize {
-            3
-        }
-        fn delays(&self) -> &[f64] {
-            &[]
-        }
-        fn rhs(&self, _t: f64, x: &[f64], _xd: &[f64], dx: &mut [f64]) {
-            dx[0] = -x[1];
-            dx[1] = x[0];
-            dx[2] = x[0].abs();
-        }
-        fn jacobians(&self, _t: f64, x: &[f64], _xd: &[f64], jx: &mut [f64], _jd: &mut [f64]) {
-            jx.fill(0.0);
-            jx[1] = -1.0;
-            jx[3] = 1.0;
-            jx[6] = x[0].signum();
-        }
-        fn switching(&self, _t: f64, x: &[f64]) -> Option<f64> {
-            self.announce_kinks.then_some(x[0])
-        }
+    fn delays(&self) -> &[f64] {
+        &[]
     }
+    fn rhs(&self, _t: f64, x: &[f64], _xd: &[f64], dx: &mut [f64]) {
+        dx[0] = -x[1];
+        dx[1] = x[0];
+        dx[2] = x[0].abs();
+    }
+    fn jacobians(&self, _t: f64, x: &[f64], _xd: &[f64], jx: &mut [f64], _jd: &mut [f64]) {
+        jx.fill(0.0);
+        jx[1] = -1.0;
+        jx[3] = 1.0;
+        jx[6] = x[0].signum();
+    }
+    fn switching(&self, _t: f64, x: &[f64]) -> Option<f64> {
+        self.announce_kinks.then_some(x[0])
+    }
+}
+
+/// [`AbsCos`] on [0, 10] with `method` at rtol = atol = `tol`: the largest error of y over
+/// samples every 0.05, and the work.
+fn abs_cos_run(method: Method, tol: f64, announce_kinks: bool) -> (f64, integrator::Stats) {
     let exact = |t: f64| {
         let k = ((t + std::f64::consts::FRAC_PI_2) / std::f64::consts::PI).floor();
         2.0 * k + if k as i64 % 2 == 0 { t.sin() } else { -t.sin() }
     };
-    let run = |announce_kinks| {
-        let mut p = Problem::new(
-            AbsCos { announce_kinks },
-            0.0,
-            10.0,
-            InitialFunction::Constant(vec![1.0, 0.0, 0.0]),
-        );
-        p.output_interval = Some(0.05);
-        let sol = solve(&p, &opts(Method::Radau, 1e-10, 1e-10));
-        assert_eq!(sol.status, Status::Ok);
-        let err = sol
-            .times
-            .iter()
-            .zip(&sol.states)
-            .map(|(t, x)| (x[2] - exact(*t)).abs())
-            .fold(0.0, f64::max);
-        eprintln!(
-            "kinks announced {announce_kinks}: error {err:e}, {:?}",
-            sol.stats
-        );
-        (err, sol.stats)
-    };
+    let mut p = Problem::new(
+        AbsCos { announce_kinks },
+        0.0,
+        10.0,
+        InitialFunction::Constant(vec![1.0, 0.0, 0.0]),
+    );
+    p.output_interval = Some(0.05);
+    let sol = solve(&p, &opts(method, tol, tol));
+    assert_eq!(sol.status, dde::Status::Ok);
+    let err = sol
+        .times
+        .iter()
+        .zip(&sol.states)
+        .map(|(t, x)| (x[2] - exact(*t)).abs())
+        .fold(0.0, f64::max);
+    eprintln!(
+        "{method:?} at {tol:e}, kinks announced {announce_kinks}: error {err:e}, {:?}",
+        sol.stats
+    );
+    (err, sol.stats)
+}
+
+/// With the switching function σ = u of [`AbsCos`] the Radau steps end on the kinks, the
+/// error stays at the tolerance, and the work is smaller than for the same system without σ
+/// (whose steps straddle the kinks).
+#[test]
+fn radau_steps_end_on_the_kinks_of_the_right_hand_side() {
+    let run = |announce_kinks| abs_cos_run(Method::Radau, 1e-10, announce_kinks);
     let (err, with) = run(true);
     let (err_blind, blind) = run(false);
     // u = cos t vanishes at π/2, 3π/2 and 5π/2 before t = 10
@@ -286,4 +293,34 @@ fn radau_steps_end_on_the_kinks_of_the_right_hand_side() {
         with.rhs_evals,
         blind.rhs_evals
     );
+}
+
+/// The explicit methods land on the kinks of [`AbsCos`] too: an accepted step across a sign
+/// change of σ is redone, ending just past the zero. At every tolerance the error is a
+/// fraction of the error of the steps that straddle the kinks (measured 24–1000× smaller),
+/// for at most a few per cent more evaluations. Rodas4 and `auto` step across the kinks.
+#[test]
+fn explicit_steps_end_on_the_kinks_too() {
+    for method in [Method::Explicit, Method::Explicit8] {
+        for tol in [1e-6, 1e-8, 1e-10] {
+            let (err, with) = abs_cos_run(method, tol, true);
+            let (err_blind, blind) = abs_cos_run(method, tol, false);
+            assert!(with.kinks >= 3, "{method:?} {tol:e}: {with:?}");
+            assert_eq!(blind.kinks, 0);
+            assert!(
+                err < 0.1 * err_blind,
+                "{method:?} {tol:e}: error {err:e} landing, {err_blind:e} across"
+            );
+            assert!(
+                (with.rhs_evals as f64) < 1.1 * blind.rhs_evals as f64,
+                "{method:?} {tol:e}: {} against {} evaluations",
+                with.rhs_evals,
+                blind.rhs_evals
+            );
+        }
+    }
+    for method in [Method::Rosenbrock, Method::Auto] {
+        let (_, stats) = abs_cos_run(method, 1e-8, true);
+        assert_eq!(stats.kinks, 0, "{method:?}: {stats:?}");
+    }
 }
