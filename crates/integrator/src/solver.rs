@@ -187,7 +187,8 @@ pub struct Stats {
     /// Switches between the two methods.
     pub switches: u64,
     /// Trial steps shortened to end just past a zero of the system's switching function
-    /// (a kink of the right-hand side, [`DelaySystem::switching`]; Radau only).
+    /// (a kink of the right-hand side, [`DelaySystem::switching`]; Radau, and Dormand–Prince
+    /// and DOP853 as [`Method::Explicit`] and [`Method::Explicit8`]).
     pub kinks: u64,
 }
 
@@ -778,9 +779,7 @@ impl<S: DelaySystem> Integrator<S> {
         }
         self.status.clone()
     }
-}
 
-impl<S: DelaySystem> Integrator<S> {
     /// Where the switching function changes sign between the ends of the trial step (`y` at
     /// `t`, `y1` at `t + h`), bracketed to 1e-14 of the step by ITP on its dense output:
     /// the fraction just past the zero, or `None` (no change, or within 1e-4 of either end).
