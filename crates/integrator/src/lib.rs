@@ -26,8 +26,13 @@
 //! the Newton iteration. Rodas4 and the switching methods step across them (landing did not
 //! reduce Rodas4's error and cost `Auto` and `Auto8` 10–12 % more evaluations).
 //!
-//! Steps are limited to the smallest delay, so stages never reach into the unknown part of
-//! the solution; the history is a ring buffer over `[t − τmax, t]`; the derivative jumps at
+//! The steps of the explicit methods and Rodas4 are limited to the smallest delay, so their
+//! stages never reach into the unknown part of the solution. Radau's may be longer: the
+//! stages whose delayed arguments fall inside the step take them from the step's own
+//! collocation polynomial, renewed after every Newton iteration (the overlapping of Guglielmi
+//! & Hairer's RADAR5), so that small delays do not cap the step (on `x' = −x(t − 0.003)`, 43
+//! steps over [0, 5] at 1e-10 instead of 1667). The history is a ring buffer over
+//! `[t − τmax, t]`; the derivative jumps at
 //! `t0` and at system switches are propagated by the delays (up to order 5) and hit exactly.
 //! Failures (step budget, step-size underflow, non-finite values) are a [`dde::Status`].
 //!

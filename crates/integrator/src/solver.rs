@@ -15,8 +15,8 @@
 //!   smaller, below the tolerances in use).
 //! * Error control: `err = ‖e / (atol + rtol max(|x_n|, |x_{n+1}|))‖_rms`; each stepper
 //!   proposes the next step size (Hairer, Nørsett & Wanner, *Solving ODEs I*, §II.4; Hairer &
-//!   Wanner, *Solving ODEs II*, §IV.8) and the loop here clips it to `τ_min`, `h_max` and the
-//!   next breakpoint.
+//!   Wanner, *Solving ODEs II*, §IV.8) and the loop here clips it to `h_max`, the next
+//!   breakpoint and, except for Radau, `τ_min`.
 
 // Index loops over components read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
@@ -138,7 +138,8 @@ pub struct Options {
     pub max_steps: u64,
     /// Initial step size; `None` chooses one (Hairer's `hinit`).
     pub h_init: Option<f64>,
-    /// Largest step (default ∞; steps are also limited to the smallest delay).
+    /// Largest step (default ∞; except with Radau, steps are also limited to the smallest
+    /// delay).
     pub h_max: f64,
     /// How far back the history must reach (default 0 = the largest delay). Set it to the
     /// largest delay that any later [`Integrator::set_system`] will bring.
@@ -665,7 +666,14 @@ impl<S: DelaySystem> Integrator<S> {
             if let Some(&b) = self.breakpoints.get(self.bp_next) {
                 stop = stop.min(b);
             }
-            let cap = self.opts.h_max.min(self.tau_min);
+            // steps are limited to the smallest delay (stages never reach into the unknown
+            // part of the solution), except Radau's, whose stages take such delayed values
+            // from their own collocation polynomial
+            let cap = if self.mode == Method::Radau {
+                self.opts.h_max
+            } else {
+                self.opts.h_max.min(self.tau_min)
+            };
             let mut h = self.h.min(cap);
             let rem = stop - self.t;
             // a step size set to land on a kink is exact: stretching it to a stop within 10 %

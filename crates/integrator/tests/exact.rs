@@ -324,3 +324,51 @@ fn explicit_steps_end_on_the_kinks_too() {
         assert_eq!(stats.kinks, 0, "{method:?}: {stats:?}");
     }
 }
+
+/// `x' = −x(t − τ)`, `x = 1` for t ≤ 0, has the solution
+/// `x(t) = Σ_{j ≥ 0, t > (j − 1)τ} (−1)^j (t − (j − 1)τ)^j / j!` (method of steps). For delays
+/// far below the step the accuracy allows, Radau's stages take their delayed values from the
+/// step's own collocation polynomial: the error stays at the tolerance (2e-12 to 3e-11 at
+/// 1e-10, where the previous step's polynomial extrapolated gave 2.4e-10; 1.1e-8 at 1e-6
+/// against 6.9e-4) and the steps are not capped at τ (43 instead of 5/τ = 1667 for
+/// τ = 0.003).
+#[test]
+fn radau_steps_longer_than_the_delay_are_accurate() {
+    let exact = |t: f64, tau: f64| {
+        let mut sum = 1.0;
+        let mut ln_fact = 0.0;
+        let mut j = 1;
+        while t > (j as f64 - 1.0) * tau {
+            ln_fact += (j as f64).ln();
+            let b = t - (j as f64 - 1.0) * tau;
+            let sign = if j % 2 == 0 { 1.0 } else { -1.0 };
+            sum += sign * (j as f64 * b.ln() - ln_fact).exp();
+            j += 1;
+        }
+        sum
+    };
+    for (tau, tol, bound) in [
+        (0.003, 1e-10, 1e-10),
+        (0.02, 1e-10, 1e-10),
+        (0.15, 1e-10, 1e-10),
+        (0.003, 1e-6, 1e-6),
+    ] {
+        let (zero, a) = (dde::Matrix::zeros(1), dde::Matrix::from_rows(&[&[-1.0]]));
+        let sys = dde::LinearDde::new(zero, vec![(tau, a)]).unwrap();
+        let mut p = Problem::new(sys, 0.0, 5.0, InitialFunction::Constant(vec![1.0]));
+        p.output_interval = Some(0.05);
+        let sol = solve(&p, &opts(Method::Radau, tol, tol));
+        assert_eq!(sol.status, dde::Status::Ok);
+        let err = sol
+            .times
+            .iter()
+            .zip(&sol.states)
+            .map(|(t, x)| (x[0] - exact(*t, tau)).abs())
+            .fold(0.0, f64::max);
+        eprintln!("τ = {tau}, tol {tol:e}: error {err:e}, {:?}", sol.stats);
+        assert!(err < bound, "τ = {tau}, tol {tol:e}: error {err:e}");
+        if tau == 0.003 {
+            assert!(sol.stats.steps < 300, "τ = {tau}: {:?}", sol.stats);
+        }
+    }
+}

@@ -1,9 +1,11 @@
 //! The Radau IIA stepper of [`Method::Radau`](super::Method::Radau) (Hairer's `radau`,
-//! Hairer & Wanner, *Solving ODEs II*, §IV.8): one trial step of the 5-stage collocation method by simplified Newton, split by the real
-//! block diagonalisation of `A⁻¹` into one real and two complex `d × d` systems, with the
-//! Jacobian at the predicted middle stage; the filtered error estimate and predictive step
-//! control; steps that end on the zeros of [`DelaySystem::switching`] (kinks of `f`).
-//! The tableau is [`crate::radau::RadauTableau`].
+//! Hairer & Wanner, *Solving ODEs II*, §IV.8): one trial step of the 5-stage collocation
+//! method by simplified Newton, split by the real block diagonalisation of `A⁻¹` into one
+//! real and two complex `d × d` systems, with the Jacobian at the predicted middle stage; the
+//! filtered error estimate and predictive step control; steps that end on the zeros of
+//! [`DelaySystem::switching`] (kinks of `f`); steps longer than a delay, whose stages take
+//! the delayed values inside the step from the step's own polynomial (Guglielmi & Hairer,
+//! RADAR5). The tableau is [`crate::radau::RadauTableau`].
 
 // Index loops over stages and components read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
@@ -134,7 +136,7 @@ impl<S: DelaySystem> Integrator<S> {
             self.h_exact = true;
             return Trial::Shortened;
         }
-        // the delayed arguments of the stages lie in the computed solution (h ≤ τ_min): the
+        // the delayed arguments of the stages that lie in the computed solution: the
         // same for every Newton iteration, looked up once
         let kd = self.xd.len();
         if ra.xd_stages.len() != s * kd {
@@ -143,6 +145,31 @@ impl<S: DelaySystem> Integrator<S> {
         for i in 0..s {
             self.delayed_at(t + ra.tab.c[i] * h);
             ra.xd_stages[i * kd..(i + 1) * kd].copy_from_slice(&self.xd);
+        }
+        // a step longer than the smallest delay: the delayed arguments of the stages with
+        // c_i h > τ_k lie inside this step, on its own collocation polynomial (the
+        // overlapping of Guglielmi & Hairer's RADAR5), taken from the current iterate and
+        // renewed after every Newton iteration
+        let overlap = h > self.tau_min;
+        if overlap {
+            let w = self.dense.len();
+            collocation_polynomial::<NS, D>(
+                s,
+                d,
+                &ra.tab.dense,
+                &ra.z,
+                &self.y,
+                &mut ra.dense[..w],
+            );
+            overlap_delayed(
+                &ra.tab.c[..s],
+                h,
+                &self.delays,
+                &self.delayed_idx,
+                d,
+                &ra.dense[..w],
+                &mut ra.xd_stages,
+            );
         }
         {
             // the Jacobian at the predicted middle stage, not at t: half the variation along
@@ -297,6 +324,26 @@ impl<S: DelaySystem> Integrator<S> {
             if !dyno.is_finite() {
                 return Trial::NotFinite;
             }
+            if overlap {
+                let w = self.dense.len();
+                collocation_polynomial::<NS, D>(
+                    s,
+                    d,
+                    &ra.tab.dense,
+                    z,
+                    &self.y,
+                    &mut ra.dense[..w],
+                );
+                overlap_delayed(
+                    c,
+                    h,
+                    &self.delays,
+                    &self.delayed_idx,
+                    d,
+                    &ra.dense[..w],
+                    &mut ra.xd_stages,
+                );
+            }
             iterations += 1;
             if iterations > 1 {
                 let theta = dyno / dynold;
@@ -314,15 +361,8 @@ impl<S: DelaySystem> Integrator<S> {
         let fc = newton_rate.max(f64::EPSILON).sqrt();
         ra.newton_rate = fc * fc.sqrt();
         // the trial's collocation polynomial in the nested basis (the history if accepted)
-        {
-            // r_0 = y, r_k = Σ_j dense_kj z_j (k = 1..s), the rest of the 8 slots zero
-            let tdense = &ra.tab.dense[..s * s];
-            let zs = &ra.z[..n];
-            let dense = &mut ra.dense[..self.dense.len()];
-            dense[..d].copy_from_slice(&self.y[..d]);
-            kron_apply::<NS, D>(s, d, tdense, zs, &mut dense[d..(s + 1) * d]);
-            dense[(s + 1) * d..].fill(0.0);
-        }
+        let w = self.dense.len();
+        collocation_polynomial::<NS, D>(s, d, &ra.tab.dense, &ra.z, &self.y, &mut ra.dense[..w]);
         // a kink of f inside the step (sign change of the switching function at the nodes):
         // retry with the step ending just past it
         if let Some(theta) = self.radau_kink(ra, h, false) {
@@ -572,6 +612,55 @@ fn kron_apply<const NS: usize, const D: usize>(
                     acc += m[i * s + j] * x[j * d + q];
                 }
                 out[i * d + q] = acc;
+            }
+        }
+    }
+}
+
+/// The trial's collocation polynomial in the nested basis of [`crate::history`] (the history
+/// if the step is accepted): `r_0 = y`, `r_k = Σ_j dense_kj z_j` (k = 1..s), the rest of the
+/// `dense.len() / d` slots zero.
+#[inline(always)]
+fn collocation_polynomial<const NS: usize, const D: usize>(
+    s: usize,
+    d: usize,
+    tdense: &[f64],
+    z: &[f64],
+    y: &[f64],
+    dense: &mut [f64],
+) {
+    dense[..d].copy_from_slice(&y[..d]);
+    kron_apply::<NS, D>(
+        s,
+        d,
+        &tdense[..s * s],
+        &z[..s * d],
+        &mut dense[d..(s + 1) * d],
+    );
+    dense[(s + 1) * d..].fill(0.0);
+}
+
+/// The delayed states of the stages whose delayed arguments lie inside the step
+/// (`c_i h > τ_k`): `x_j(t + (c_i − τ_k/h) h)` on the trial polynomial `dense`, for the
+/// components `idx` that enter delayed, into the stage blocks of `xd_stages` (`K d` values
+/// per stage, as [`Integrator::delayed_at`] writes them).
+fn overlap_delayed(
+    c: &[f64],
+    h: f64,
+    delays: &[f64],
+    idx: &[usize],
+    d: usize,
+    dense: &[f64],
+    xd_stages: &mut [f64],
+) {
+    let kd = delays.len() * d;
+    for (i, &ci) in c.iter().enumerate() {
+        for (k, &tau) in delays.iter().enumerate() {
+            let back = ci * h - tau;
+            if back > 0.0 {
+                for &j in idx {
+                    xd_stages[i * kd + k * d + j] = dense_value(dense, d, j, back / h);
+                }
             }
         }
     }
