@@ -352,6 +352,45 @@ mod properties {
                 prop_assert!((x[0] - w[0]).abs() <= 1e-7 * scale, "radau {} vs {}", x[0], w[0]);
             }
         }
+
+        /// Radau with steps longer than the delays (its stages take the delayed values inside
+        /// the step from the step's own polynomial) against DOP853, whose steps stay below
+        /// the smallest delay: random two-dimensional DDEs with two small delays,
+        /// x' = A x + B1 x(t − τ1) + B2 x(t − τ2), only x_0 entering delayed.
+        #[test]
+        fn radau_past_small_delays_agrees_with_dop853(
+            a in proptest::array::uniform4(-1.5..0.5f64),
+            b1 in proptest::array::uniform2(-1.5..1.5f64),
+            b2 in proptest::array::uniform2(-1.5..1.5f64),
+            tau1 in 0.004..0.05f64, tau2 in 0.004..0.05f64, w in 0.5..3.0f64,
+        ) {
+            let m = |r: [f64; 4]| Matrix::from_rows(&[&[r[0], r[1]], &[r[2], r[3]]]);
+            let sys = LinearDde::new(
+                m(a),
+                vec![(tau1, m([b1[0], 0.0, b1[1], 0.0])), (tau2, m([b2[0], 0.0, b2[1], 0.0]))],
+            ).unwrap();
+            let history = InitialFunction::Function(std::sync::Arc::new(move |t: f64, x: &mut [f64]| {
+                x[0] = (w * t).cos();
+                x[1] = (w * t).sin();
+            }));
+            let mut p = Problem::new(sys, 0.0, 5.0, history);
+            p.output_interval = Some(0.25);
+            let tight = |m| Options { method: m, rtol: 1e-10, atol: 1e-12, ..Options::default() };
+            let e8 = solve(&p, &tight(Method::Explicit8));
+            // at 1e-6 the previous step's polynomial extrapolated into the step would be off
+            // by about 1e-3 (radau_steps_longer_than_the_delay_are_accurate)
+            let ra = solve(&p, &Options { method: Method::Radau, rtol: 1e-6, atol: 1e-6, ..Options::default() });
+            prop_assert!(e8.status.is_ok() && ra.status.is_ok());
+            prop_assert_eq!(e8.times.len(), ra.times.len());
+            // fewer steps than 5/τ_min: some of them go past the smaller delay
+            prop_assert!((ra.stats.steps as f64) < 5.0 / tau1.min(tau2), "{:?}", ra.stats);
+            let scale = e8.states.iter().flatten().map(|v| v.abs()).fold(1.0, f64::max);
+            for (x, y) in e8.states.iter().zip(&ra.states) {
+                for i in 0..2 {
+                    prop_assert!((x[i] - y[i]).abs() <= 1e-5 * scale, "{} vs {}", x[i], y[i]);
+                }
+            }
+        }
     }
 }
 

@@ -353,7 +353,9 @@ impl<S: DelaySystem> Integrator<S> {
                 newton_rate = theta / (1.0 - theta);
             }
             dynold = dyno.max(f64::EPSILON);
-            if newton_rate * dyno <= ra.newton_tol {
+            // (with stages past the delay, the first iteration ran on delayed values from the
+            // starting guess: its rate is not the remembered one, so it is measured)
+            if newton_rate * dyno <= ra.newton_tol && !(overlap && iterations < 2) {
                 break;
             }
         }
