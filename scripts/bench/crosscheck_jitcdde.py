@@ -14,6 +14,7 @@ up to t = 10 and up to t = 60 (on a limit cycle the latter is mostly phase drift
 """
 
 import math
+import os
 import random
 import shutil
 import subprocess
@@ -61,7 +62,7 @@ def main():
     rng = random.Random(int(sys.argv[3]) if len(sys.argv) > 3 else 11)
     workdir = "/dev/shm/stickslip-crosscheck"
     shutil.rmtree(workdir, ignore_errors=True)
-    subprocess.run(["mkdir", "-p", workdir], check=True)
+    os.makedirs(workdir)
     worst10 = worst60 = 0.0
     for k in range(n):
         p = draw(rng)

@@ -792,24 +792,54 @@ impl<S: DelaySystem> Integrator<S> {
     /// `t`, `y1` at `t + h`), bracketed to 1e-14 of the step by ITP on its dense output:
     /// the fraction just past the zero, or `None` (no change, or within 1e-4 of either end).
     fn kink_in_trial(&mut self, h: f64) -> Option<f64> {
-        let (d, t) = (self.d, self.t);
+        let t = self.t;
         let s0 = self.sys.switching(t, &self.y)?;
         let s1 = self.sys.switching(t + h, &self.y1)?;
         if s0 * s1 >= 0.0 {
             return None;
         }
         let (lo, hi) = ((0.0, s0), (1.0, s1));
-        let (sys, ytmp, dense) = (&self.sys, &mut self.ytmp, &self.dense);
-        let switching_at = |m: f64| {
-            for q in 0..d {
-                ytmp[q] = dense_value(dense, d, q, m);
-            }
-            sys.switching(t + m * h, ytmp)
-        };
-        let (_, b) = crate::root::itp(switching_at, lo, hi, 1e-14)?;
-        let tiny = 64.0 * f64::EPSILON * t.abs().max(1.0);
-        (b * h > tiny && (1e-4..=1.0 - 1e-4).contains(&b)).then_some(b)
+        kink_fraction(
+            &self.sys,
+            &self.dense,
+            (0.0, 1.0),
+            t,
+            h,
+            lo,
+            hi,
+            &mut self.ytmp,
+        )
     }
+}
+
+/// The zero of the switching function between the fractions `lo.0 < hi.0` of the step
+/// `[t, t + h]` (with its values `lo.1`, `hi.1` of opposite signs there), the state at the
+/// fraction `m` being the polynomial `dense` at `θ = off + m·scale` (`(0, 1)`: the step's own;
+/// `(1, h/h_prev)`: the previous step's, extrapolated): bracketed to 1e-14 of the step by
+/// [`crate::root::itp`], the fraction just past it, or `None` if it lies within 1e-4 of
+/// either end. Such a kink changes the step's polynomial by `O((1e-4 h)²)`, not worth a
+/// step, and one at the very start is the one the last step landed on.
+#[allow(clippy::too_many_arguments)]
+fn kink_fraction<S: DelaySystem>(
+    sys: &S,
+    dense: &[f64],
+    (off, scale): (f64, f64),
+    t: f64,
+    h: f64,
+    lo: (f64, f64),
+    hi: (f64, f64),
+    ytmp: &mut [f64],
+) -> Option<f64> {
+    let d = ytmp.len();
+    let switching_at = |m: f64| {
+        for q in 0..d {
+            ytmp[q] = dense_value(dense, d, q, off + m * scale);
+        }
+        sys.switching(t + m * h, ytmp)
+    };
+    let (_, b) = crate::root::itp(switching_at, lo, hi, 1e-14)?;
+    let tiny = 64.0 * f64::EPSILON * t.abs().max(1.0);
+    (b * h > tiny && (1e-4..=1.0 - 1e-4).contains(&b)).then_some(b)
 }
 
 /// `ln(1e-4)`, the floor of `ln err` in the PI controller's memory (`dopri5`).

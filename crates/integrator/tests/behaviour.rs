@@ -387,7 +387,7 @@ mod properties {
             let scale = e8.states.iter().flatten().map(|v| v.abs()).fold(1.0, f64::max);
             for (x, y) in e8.states.iter().zip(&ra.states) {
                 for i in 0..2 {
-                    prop_assert!((x[i] - y[i]).abs() <= 1e-5 * scale, "{} vs {}", x[i], y[i]);
+                    prop_assert!((x[i] - y[i]).abs() <= 1e-6 * scale, "{} vs {}", x[i], y[i]);
                 }
             }
         }

@@ -351,7 +351,7 @@ fn radau_steps_longer_than_the_delay_are_accurate() {
         (0.003, 1e-10, 1e-10),
         (0.02, 1e-10, 1e-10),
         (0.15, 1e-10, 1e-10),
-        (0.003, 1e-6, 1e-6),
+        (0.003, 1e-6, 1e-7),
     ] {
         let (zero, a) = (dde::Matrix::zeros(1), dde::Matrix::from_rows(&[&[-1.0]]));
         let sys = dde::LinearDde::new(zero, vec![(tau, a)]).unwrap();

@@ -14,7 +14,6 @@ use super::{Integrator, Options, Trial, Vec2};
 use crate::history::dense_value;
 use crate::linalg::{inverse3, inverse3_complex, lu_factor, lu_solve};
 use crate::radau::RadauTableau;
-use crate::root::itp;
 use dde::DelaySystem;
 
 /// Tableau, iteration matrices and controller memory of the Radau IIA stepper.
@@ -324,6 +323,21 @@ impl<S: DelaySystem> Integrator<S> {
             if !dyno.is_finite() {
                 return Trial::NotFinite;
             }
+            iterations += 1;
+            if iterations > 1 {
+                let theta = dyno / dynold;
+                if theta >= 0.99 {
+                    return self.radau_newton_failed(ra, h);
+                }
+                newton_rate = theta / (1.0 - theta);
+            }
+            dynold = dyno.max(f64::EPSILON);
+            // (with stages past the delay, the first iteration ran on delayed values from the
+            // starting guess: its rate is not the remembered one, so it is measured)
+            if newton_rate * dyno <= ra.newton_tol && !(overlap && iterations < 2) {
+                break;
+            }
+            // the next iteration's delayed values inside the step, from the new iterate
             if overlap {
                 let w = self.dense.len();
                 collocation_polynomial::<NS, D>(
@@ -343,20 +357,6 @@ impl<S: DelaySystem> Integrator<S> {
                     &ra.dense[..w],
                     &mut ra.xd_stages,
                 );
-            }
-            iterations += 1;
-            if iterations > 1 {
-                let theta = dyno / dynold;
-                if theta >= 0.99 {
-                    return self.radau_newton_failed(ra, h);
-                }
-                newton_rate = theta / (1.0 - theta);
-            }
-            dynold = dyno.max(f64::EPSILON);
-            // (with stages past the delay, the first iteration ran on delayed values from the
-            // starting guess: its rate is not the remembered one, so it is measured)
-            if newton_rate * dyno <= ra.newton_tol && !(overlap && iterations < 2) {
-                break;
             }
         }
         // Hairer damps the rate memory as `FACCON^0.8`; ^0.75 = √x ∜x costs two square roots
@@ -507,18 +507,7 @@ impl<S: DelaySystem> Integrator<S> {
         } else {
             (&ra.dense[..self.dense.len()], 0.0, 1.0)
         };
-        let (sys, ytmp) = (&self.sys, &mut self.ytmp);
-        let switching_at = |m: f64| {
-            for q in 0..d {
-                ytmp[q] = dense_value(dense, d, q, off + m * scale);
-            }
-            sys.switching(t + m * h, ytmp)
-        };
-        let (_, b) = itp(switching_at, lo, hi, 1e-14)?;
-        // a kink within 1e-4 h of either end changes the step's polynomial by O((1e-4 h)²):
-        // not worth a step (and a kink at the very start is the one the last step landed on)
-        let tiny = 64.0 * f64::EPSILON * t.abs().max(1.0);
-        (b * h > tiny && (1e-4..=1.0 - 1e-4).contains(&b)).then_some(b)
+        super::kink_fraction(&self.sys, dense, (off, scale), t, h, lo, hi, &mut self.ytmp)
     }
 
     /// Newton did not converge (or would not in time): halve the step and remember where
