@@ -454,8 +454,8 @@ fn fixed_dimension_and_generic_steppers_agree() {
 
 /// `x' = −x(t − 1) + |t − k|` with the switching function `t − k`: for kinks anywhere in
 /// the last tenth before the breakpoint t = 1 (where the step to the breakpoint would be
-/// stretched), Radau and the explicit methods land on the kink and go on (Radau once retried
-/// the same trial until the step budget ran out).
+/// stretched), Radau and the explicit methods land on the kink and go on, rather than
+/// retrying the same trial until the step budget runs out.
 #[test]
 fn kinks_just_before_a_breakpoint_are_landed_on() {
     #[derive(Clone)]
