@@ -36,6 +36,18 @@ fn signal(child: &Child, sig: &str) {
     assert!(ok, "kill {sig} failed");
 }
 
+/// A child stopped with SIGSTOP, resumed (SIGCONT) when this is dropped, so that a failing
+/// check does not leave it stopped.
+struct Stopped<'a>(&'a Child);
+
+impl Drop for Stopped<'_> {
+    fn drop(&mut self) {
+        let _ = Command::new("kill")
+            .args(["-CONT", &self.0.id().to_string()])
+            .status();
+    }
+}
+
 fn wait_for(what: &str, mut cond: impl FnMut() -> bool) {
     let t0 = Instant::now();
     while !cond() {
@@ -186,6 +198,7 @@ fn one_writer_per_shard_other_shards_run_concurrently() {
         std::thread::sleep(Duration::from_micros(200));
     }
     signal(&first, "-STOP");
+    let stopped = Stopped(&first);
     assert!(out.join(".lock-shard-0-of-2").exists());
     let o = stickslip(&["run", c, "--out", o_s, "--shard", "0/2", "--resume"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
@@ -201,7 +214,7 @@ fn one_writer_per_shard_other_shards_run_concurrently() {
     // The other half of the array writes into the same directory meanwhile.
     let o = stickslip(&["run", c, "--out", o_s, "--shard", "1/2", "-q"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    signal(&first, "-CONT");
+    drop(stopped);
     let (status, msg) = finish(first);
     assert_eq!(status, Some(0), "{msg}");
     let whole = d.join("whole");
