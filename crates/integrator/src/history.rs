@@ -73,6 +73,8 @@ pub(crate) fn dense_value(coef: &[f64], d: usize, i: usize, theta: f64) -> f64 {
         ];
         r[0] + theta * (r[1] + t1 * (r[2] + theta * (r[3] + t1 * r[4])))
     } else {
+        // one bounds check for the eight look-ups (none where `d` and `i < d` are known)
+        let coef = &coef[..8 * d];
         let r: [f64; 8] = std::array::from_fn(|k| coef[k * d + i]);
         r[0] + theta
             * (r[1]
