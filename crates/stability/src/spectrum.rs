@@ -704,9 +704,21 @@ pub fn rightmost_roots_with(
             // keep the resolved prefix; fail only if not even the rightmost root is resolved
             let k = out.roots.iter().take_while(|r| resolved(r)).count();
             if k == 0 {
+                // the N that the resolution test asks of the rightmost root found
+                let needed = out
+                    .roots
+                    .first()
+                    .map(|r| (r.value.norm() * tau / opts.resolution).ceil());
+                let hint = match needed {
+                    Some(m) if m.is_finite() => format!(
+                        "; the root found there, {:.6} + {:.6}i, asks N ≥ {m} (raise max_nodes)",
+                        out.roots[0].value.re, out.roots[0].value.im
+                    ),
+                    _ => String::new(),
+                };
                 out.status = Status::NoConvergence {
                     what: format!(
-                        "rightmost root unresolved at N = {n} (max_nodes = {})",
+                        "rightmost root unresolved at N = {n} (max_nodes = {}){hint}",
                         opts.max_nodes
                     ),
                 };

@@ -1,6 +1,7 @@
 //! The rightmost characteristic roots of the sliding equilibrium at one parameter point.
 
 use super::*;
+use dde::Status;
 
 /// Rightmost characteristic roots of the sliding equilibrium at one parameter point.
 #[derive(Clone, Debug, PartialEq)]
@@ -31,8 +32,11 @@ pub fn point_stability_with(
     let dde = Linearization::new(p)?.linear_dde();
     rightmost_roots_with(&dde, &opts.to_stability(), &mut ws.ws, &mut ws.sp)?;
     let sp = &ws.sp;
-    if !sp.status.is_ok() {
-        return Err(ChartError::NoConvergence(sp.status.to_string()));
+    match &sp.status {
+        Status::Ok => {}
+        // (the error's own text says "no convergence")
+        Status::NoConvergence { what } => return Err(ChartError::NoConvergence(what.clone())),
+        other => return Err(ChartError::NoConvergence(other.to_string())),
     }
     Ok(PointStability {
         roots: sp.roots.iter().map(|r| r.value).collect(),

@@ -343,7 +343,7 @@ mod tests {
         let p = plan("kind = \"eigen\"\n").unwrap();
         assert_eq!(p.grid.total, 1);
         assert_eq!(p.grid.point(0), Params::paper());
-        assert_eq!(p.task, Task::Eigen(eigen::Settings::default()));
+        assert_eq!(p.task, Task::Eigen(eigen::Settings::eigen_default()));
         assert_eq!(p.output, OutputOptions::default());
     }
 

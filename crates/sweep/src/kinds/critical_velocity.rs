@@ -113,7 +113,12 @@ impl Settings {
             ));
         }
         Ok(Self {
-            spectral: eigen::Settings::from_raw(cx, r.spectral, &format!("{section}.spectral"))?,
+            spectral: eigen::Settings::from_raw(
+                cx,
+                r.spectral,
+                &format!("{section}.spectral"),
+                eigen::Settings::default(),
+            )?,
             ..s
         })
     }

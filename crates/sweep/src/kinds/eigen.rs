@@ -48,7 +48,24 @@ impl Default for Settings {
     }
 }
 
+/// `max_nodes` of the `eigen` kind when the config gives none: large enough for a strongly
+/// unstable equilibrium with a long delay (a rightmost root at Re s = 46 with t1 = 5 needs
+/// N = 315, the adaptive test asking `|s| t1 ≤ N`), where the `.spectral` subsections of the
+/// scanning kinds keep the model's 200 (their scans take the sign of the rightmost root).
+/// Points that need no more than 200 nodes stop there as before; only a near-degenerate
+/// delay term (`kc1` below about 1e-9, whose roots never settle) runs to the end, in about
+/// 1.5 s.
+pub const EIGEN_MAX_NODES: usize = 1000;
+
 impl Settings {
+    /// The `eigen` kind's defaults: the model's, with `max_nodes` = [`EIGEN_MAX_NODES`].
+    pub fn eigen_default() -> Self {
+        Self {
+            max_nodes: EIGEN_MAX_NODES,
+            ..Self::default()
+        }
+    }
+
     /// The model's options.
     #[allow(clippy::needless_update)] // forward-compatible with fields the model adds
     pub fn options(&self) -> SpectralOptions {
@@ -69,13 +86,14 @@ impl Settings {
         }
     }
 
-    /// Validate a spectral section at key path `path` (`eigen`, `hopf_curve.spectral`, …).
+    /// Validate a spectral section at key path `path` (`eigen`, `hopf_curve.spectral`, …),
+    /// the keys it leaves out taking their values from `d`.
     pub fn from_raw(
         cx: &KindCx<'_>,
         raw: Option<&Spanned<RawSpectral>>,
         path: &str,
+        d: Self,
     ) -> Result<Self, ConfigError> {
-        let d = Self::default();
         let Some(raw) = raw else { return Ok(d) };
         let r = raw.get_ref();
         let max_nodes = cx.int(
@@ -140,7 +158,7 @@ impl Kind for Settings {
     type Row = EigenRow;
 
     fn from_config(cx: &KindCx<'_>) -> Result<Self, ConfigError> {
-        Self::from_raw(cx, cx.raw.eigen.as_ref(), "eigen")
+        Self::from_raw(cx, cx.raw.eigen.as_ref(), "eigen", Self::eigen_default())
     }
 
     fn run(&self, p: &Params) -> Output<EigenRow> {
@@ -175,5 +193,97 @@ impl Kind for Settings {
 
     fn describe(&self) -> Vec<(String, String)> {
         self.describe_as("")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use model::linearization::Linearization;
+
+    /// A strongly unstable equilibrium with a long delay (a random point of the sweep box):
+    /// its rightmost root, real and near 45.8, lies outside the disc `|s| t1 ≤ 200` that the
+    /// model's default `max_nodes` resolves.
+    fn strongly_unstable() -> Params {
+        Params {
+            kc1: 4.103432880909305,
+            t1: 4.993767748137307,
+            vb: 0.2135385601884902,
+            n0: 2.65880620488437,
+            xi: 0.05823333168278308,
+            sigma0: 17.74560598694587,
+            sigma1: 24.29370018107366,
+            sigma2: 0.06946796683060141,
+            mu_s: 0.35664537603480895,
+            mu_k: 0.10226382828242746,
+            vs: 0.19471301870682706,
+        }
+    }
+
+    /// The rightmost real zero of `det(s I − A0)`, the characteristic function without its
+    /// delayed term, by Newton on the cubic from far right (the route independent of the
+    /// spectral method; at Re s t1 ≈ 229 the delayed term is `e^{−229}` smaller).
+    fn rightmost_real_root_without_delay(p: &Params) -> f64 {
+        let dde = Linearization::new(p).unwrap().linear_dde();
+        let a = dde.a0();
+        let m = |i, j| a.get(i, j);
+        // s³ − tr s² + (sum of principal 2 × 2 minors) s − det
+        let tr = m(0, 0) + m(1, 1) + m(2, 2);
+        let minors = m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0) + m(0, 0) * m(2, 2)
+            - m(0, 2) * m(2, 0)
+            + m(1, 1) * m(2, 2)
+            - m(1, 2) * m(2, 1);
+        let det = m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1))
+            - m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0))
+            + m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
+        let mut s = 1e4;
+        for _ in 0..200 {
+            let f = ((s - tr) * s + minors) * s - det;
+            let df = (3.0 * s - 2.0 * tr) * s + minors;
+            s -= f / df;
+        }
+        s
+    }
+
+    #[test]
+    fn the_eigen_default_resolves_a_large_unstable_root_with_a_long_delay() {
+        let p = strongly_unstable();
+        let out = Settings::eigen_default().run(&p);
+        assert!(out.is_ok(), "{:?}", out.rows);
+        let row = &out.rows[0].cells;
+        let re1 = row.re1.unwrap();
+        let expected = rightmost_real_root_without_delay(&p);
+        assert!(expected > 45.0, "{expected}");
+        assert!(
+            (re1 - expected).abs() <= 1e-9 * expected,
+            "{re1} against {expected}"
+        );
+        assert_eq!(row.im1, Some(0.0));
+        // the second root is a root of the DDE proper (its delayed term matters): its residual
+        let dde = Linearization::new(&p).unwrap().linear_dde();
+        let s2 = dde::Complex64::new(row.re2.unwrap(), row.im2.unwrap());
+        let r2 = dde.characteristic_determinant(s2).norm() / dde.determinant_scale(s2);
+        assert!(r2 < 1e-10, "residual {r2} at {s2}");
+        assert!(row.re2.unwrap() > 0.0 && row.re2.unwrap() < re1);
+        assert_eq!(row.n_unstable, Some(2));
+        assert!(row.nodes.unwrap() > 229, "{:?}", row.nodes);
+    }
+
+    #[test]
+    fn an_unresolved_root_fails_with_the_nodes_it_needs() {
+        let s = Settings {
+            max_nodes: 200,
+            ..Settings::eigen_default()
+        };
+        let out = s.run(&strongly_unstable());
+        let head = &out.rows[0].head;
+        assert_eq!(head.status, "no_convergence");
+        assert!(head.message.contains("asks N ≥ 229"), "{}", head.message);
+        assert_eq!(
+            head.message.matches("no convergence").count(),
+            1,
+            "{}",
+            head.message
+        );
     }
 }

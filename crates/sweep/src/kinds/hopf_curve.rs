@@ -105,7 +105,12 @@ impl Kind for Settings {
                 2,
                 MAX_HOPF_SAMPLES,
             )? as usize,
-            spectral: eigen::Settings::from_raw(cx, r.spectral.as_ref(), "hopf_curve.spectral")?,
+            spectral: eigen::Settings::from_raw(
+                cx,
+                r.spectral.as_ref(),
+                "hopf_curve.spectral",
+                eigen::Settings::default(),
+            )?,
         })
     }
 
