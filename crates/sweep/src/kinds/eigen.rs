@@ -52,9 +52,9 @@ impl Default for Settings {
 /// unstable equilibrium with a long delay (a rightmost root at Re s = 46 with t1 = 5 needs
 /// N = 315, the adaptive test asking `|s| t1 ≤ N`), where the `.spectral` subsections of the
 /// scanning kinds keep the model's 200 (their scans take the sign of the rightmost root).
-/// Points that need no more than 200 nodes stop there as before; only a near-degenerate
-/// delay term (`kc1` below about 1e-9, whose roots never settle) runs to the end, in about
-/// 1.5 s.
+/// Points that converge at fewer nodes stop there; a near-degenerate delay term (`kc1`
+/// below about 1e-11 at t1 = 5, whose delay roots lie beyond what double precision
+/// resolves) runs to the end, in about 1.5 s.
 pub const EIGEN_MAX_NODES: usize = 1000;
 
 impl Settings {
