@@ -172,7 +172,13 @@ where
     let max_gap = 2.0 / m as f64;
     let mut ws: Vec<(f64, Option<(f64, f64)>)> = (0..m)
         .map(|k| {
-            let w = wa + (wb - wa) * k as f64 / (m - 1) as f64;
+            // the last sample exactly at the refined end: `wa + (wb − wa)` can round past it,
+            // and near a pole of the gain one ulp in ω moves kc1 out of the box
+            let w = if k + 1 == m {
+                wb
+            } else {
+                wa + (wb - wa) * k as f64 / (m - 1) as f64
+            };
             (w, point(w))
         })
         .collect();

@@ -312,6 +312,92 @@ mod tests {
         assert!(pieces >= 1, "expected more than one piece");
     }
 
+    /// Every piece of every Hopf curve ends on the box (`|kc1| = kc1_max`, `t1 = t1_max`) or
+    /// where the curve itself ends inside it (`kc1` passing 0, `t1` reaching 0): at its first
+    /// and at its last point. On the first point below, a random point of the sweep box, a
+    /// piece runs into the pole of the gain (kc1 from −0.36 to −15 over 7e-3 in ω): its last
+    /// sample must be the refined end itself, one ulp past it kc1 is out of the box.
+    #[test]
+    fn hopf_curve_pieces_end_on_the_box() {
+        let random = Params {
+            vb: 0.006937208617126054,
+            n0: 0.9567056542009011,
+            xi: 0.0476391410080077,
+            sigma0: 14558.861074464614,
+            sigma1: 5.509473711085967,
+            sigma2: 0.026970074472866448,
+            mu_s: 0.2737477622908723,
+            mu_k: 0.11486556200863897,
+            vs: 0.1740726976196497,
+            ..Params::paper()
+        };
+        let seed312 = Params {
+            vb: 0.084277,
+            n0: 1.72809,
+            xi: 0.098626,
+            sigma0: 4009.70,
+            sigma1: 4.14680,
+            sigma2: 0.059723,
+            mu_s: 0.340504,
+            mu_k: 0.053405,
+            vs: 0.170541,
+            ..Params::paper()
+        };
+        let cases = [
+            (random, 10.0, 15.0, 100),
+            (random, 3.0, 20.0, 200),
+            (seed312, 3.0, 20.0, 200),
+            (
+                Params {
+                    vb: 0.18,
+                    sigma2: 0.05,
+                    ..Params::paper()
+                },
+                3.0,
+                20.0,
+                60,
+            ),
+            (
+                Params {
+                    vb: 0.5,
+                    ..Params::paper()
+                },
+                10.0,
+                40.0,
+                50,
+            ),
+        ];
+        for (p, t1_max, kc1_max, samples) in cases {
+            let opts = HopfCurveOptions {
+                t1_max,
+                kc1_max,
+                samples,
+                ..HopfCurveOptions::default()
+            };
+            let pts = hopf_curves(&p, &opts).unwrap();
+            let on_edge = |q: &HopfCurvePoint| {
+                (q.kc1.abs() - kc1_max).abs() <= 1e-6 * kc1_max
+                    || (q.t1 - t1_max).abs() <= 1e-6 * t1_max
+                    || q.kc1.abs() <= 1e-6 * kc1_max
+                    || q.t1 <= 1e-6 * t1_max
+            };
+            let mut ends = 0;
+            for (i, q) in pts.iter().enumerate() {
+                let first = i == 0 || (pts[i - 1].branch, pts[i - 1].piece) != (q.branch, q.piece);
+                let last = i + 1 == pts.len()
+                    || (pts[i + 1].branch, pts[i + 1].piece) != (q.branch, q.piece);
+                if first || last {
+                    ends += 1;
+                    assert!(
+                        on_edge(q),
+                        "{p:?} {opts:?}: a piece ends inside the box at {q:?}"
+                    );
+                }
+            }
+            assert!(ends >= 2);
+        }
+    }
+
     #[test]
     fn hopf_curve_points_are_spectral_roots_and_match_the_velocity_solver() {
         let p = Params::paper();
