@@ -265,6 +265,24 @@ fn bad_configs_exit_2_naming_the_line() {
             "missing",
         ),
         (
+            "kind = \"fold_curve\"\n[fold_curve]\ncurve_param = \"t1\"\ncurve_range = [0.0, 0.5]\n",
+            4,
+            "fold_curve.curve_range",
+            "the low end 0 is not allowed: a curve continued in t1 needs t1 > 0",
+        ),
+        (
+            "kind = \"periodic_orbit\"\n[periodic_orbit]\nrange = [0.0, 1.0]\n",
+            3,
+            "periodic_orbit.range",
+            "0 is not allowed: must be inside the parameter's allowed range (`vb` allows finite and > 0)",
+        ),
+        (
+            "kind = \"periodic_orbit\"\n[periodic_orbit]\nparam = \"t1\"\nrange = [0.0, 2.0]\n",
+            4,
+            "periodic_orbit.range",
+            "must be > 0 (a branch continued in t1 needs a positive delay)",
+        ),
+        (
             "kind = \"fold_curve\"\n[fold_curve]\ncurve_range = [4.0, inf]\n",
             3,
             "fold_curve.curve_range",

@@ -314,11 +314,20 @@ fn check_options(p: &Params, opts: &FoldCurveOptions) -> Result<(), FoldCurveErr
             allowed: "finite with curve_range[0] < curve_range[1]",
         });
     }
-    if !range.contains(lo) || !range.contains(hi) || (opts.curve_param == "t1" && lo <= 0.0) {
+    for (x, name) in [(lo, "curve_range[0]"), (hi, "curve_range[1]")] {
+        if !range.contains(x) {
+            return Err(PeriodicOrbitError::InvalidOption {
+                name,
+                value: x,
+                allowed: "inside the parameter's allowed range",
+            });
+        }
+    }
+    if opts.curve_param == "t1" && lo <= 0.0 {
         return Err(PeriodicOrbitError::InvalidOption {
-            name: "curve_range",
-            value: if range.contains(lo) { hi } else { lo },
-            allowed: "inside the parameter's allowed range (t1: > 0)",
+            name: "curve_range[0]",
+            value: lo,
+            allowed: "> 0 (a curve continued in t1 needs a positive delay)",
         });
     }
     let v = p.get(&opts.curve_param).unwrap_or(f64::NAN);

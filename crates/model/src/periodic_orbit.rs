@@ -451,11 +451,18 @@ fn check_options(opts: &PeriodicOrbitOptions) -> Result<(), PeriodicOrbitError> 
             allowed: "finite with range[0] < range[1]",
         });
     }
-    if !range.contains(lo) || (opts.param == "t1" && lo <= 0.0) {
+    if !range.contains(lo) {
         return Err(PeriodicOrbitError::InvalidOption {
             name: "range[0]",
             value: lo,
-            allowed: "inside the parameter's allowed range (t1: > 0)",
+            allowed: "inside the parameter's allowed range",
+        });
+    }
+    if opts.param == "t1" && lo <= 0.0 {
+        return Err(PeriodicOrbitError::InvalidOption {
+            name: "range[0]",
+            value: lo,
+            allowed: "> 0 (a branch continued in t1 needs a positive delay)",
         });
     }
     if !range.contains(hi) {

@@ -277,6 +277,17 @@ impl Kind for Settings {
                 ));
             }
         }
+        if curve_param == Param::T1 && curve_range.0 <= 0.0 {
+            let at = r.curve_range.as_ref().map_or(span.clone(), |s| s.span());
+            return Err(cx.err(
+                at,
+                &key("curve_range"),
+                format!(
+                    "the low end {} is not allowed: a curve continued in t1 needs t1 > 0",
+                    curve_range.0
+                ),
+            ));
+        }
         let dn = &d.numerics;
         let bn = &branch.options.numerics;
         let curve_step_max = cx.float(

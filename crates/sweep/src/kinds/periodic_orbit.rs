@@ -580,7 +580,7 @@ pub(crate) fn from_raw(
                 "[{}, {}] is not allowed: must be two finite numbers with low < high",
                 range.0, range.1
             ),
-            "range[0]" | "range[1]" => format!(
+            "range[0]" | "range[1]" if message.contains("allowed range") => format!(
                 "{message} (`{param}` allows {})",
                 param.range().describe()
             ),
