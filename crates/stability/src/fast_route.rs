@@ -203,11 +203,13 @@ impl Workspace {
             }
             // The dense route refines candidates in order of real part until `roots` roots
             // are kept (at candidate `q`), then stops at the first one with
-            // `Re < min(0, leftmost kept)`. If every eigenvalue with real part
-            // `≥ T = min(0, leftmost kept, Re c_q)` is known, it refines exactly the
-            // candidates refined here: an unknown one (`Re < T`) would come after `c_q`
+            // `Re < min(−settle_tol, leftmost kept)`. If every eigenvalue with real part
+            // `≥ T = min(−settle_tol, leftmost kept, Re c_q)` is known, it refines exactly
+            // the candidates refined here: an unknown one (`Re < T`) would come after `c_q`
             // and stop it.
-            let need = stop.filled.map(|f| stop.leftmost.min(0.0).min(f) * scale);
+            let need = stop
+                .filled
+                .map(|f| stop.leftmost.min(-opts.settle_tol).min(f) * scale);
             if let Some(t) = need
                 && t > certified
             {

@@ -11,7 +11,8 @@
 //!    `|det Δ(s)| / scale(s) ≤ residual_tol` ([`dde::LinearDde::determinant_scale`]); it is
 //!    dropped as *spurious* if Newton fails, the residual stays large, or it lands on a root
 //!    already found. Refinement stops once `roots` roots are kept and the remaining candidates
-//!    lie left of both the imaginary axis and every kept root.
+//!    lie left of both the line `Re s = −settle_tol` (a coarse level may put an unstable
+//!    root just left of the axis) and every kept root.
 //! 3. Adaptive `N` (`Options::nodes = None`): `N = min_nodes, ⌈1.5 N⌉, …` until every
 //!    reported root lies in the resolved disc `|s| τ_max ≤ resolution·N`, at least `roots`
 //!    roots were found, and either every reported root has *settled* (the discretisation
@@ -562,8 +563,10 @@ pub(crate) struct Stop {
 /// Refine candidates (`Im ≥ 0`, real part descending) in order into `out.roots` (unsorted,
 /// untruncated): `root_of(k)` is the Newton limit of candidate `k`. A candidate is kept if
 /// Newton converged with a small residual and it is not a root already kept; refinement stops
-/// once `roots` roots are kept and the next candidate lies left of both the imaginary axis and
-/// every kept root.
+/// once `roots` roots are kept and the next candidate lies left of both the line
+/// `Re s = −settle_tol` and every kept root. (Not the imaginary axis itself: a coarse level's
+/// eigenvalue can lie just left of the axis for a root just right of it, e.g. −3.0e-5 +
+/// 0.9955i at N = 8 for the root 2.8e-5 + 0.9956i, and the unstable count would miss it.)
 pub(crate) fn refine_core(
     cand: &[Complex64],
     opts: &Options,
@@ -575,7 +578,7 @@ pub(crate) fn refine_core(
     let mut leftmost_kept = f64::INFINITY;
     let mut filled = None;
     for (k, c) in cand.iter().enumerate() {
-        if out.roots.len() >= opts.roots && c.re < 0.0 && c.re < leftmost_kept {
+        if out.roots.len() >= opts.roots && c.re < -opts.settle_tol && c.re < leftmost_kept {
             return Stop {
                 leftmost: leftmost_kept,
                 filled,

@@ -219,6 +219,47 @@ mod tests {
         }
     }
 
+    /// A random point of the sweep box with a long delay, whose third root pair lies just
+    /// right of the axis (2.8e-5 + 0.9956i): the coarsest level (N = 8) puts its eigenvalue
+    /// at −3.0e-5 + 0.9955i, left of the axis, and the count must still include it. The
+    /// independent route (a larger full generator, Newton on eq. (12)) gives the count.
+    #[test]
+    fn an_unstable_pair_just_right_of_the_axis_is_counted() {
+        let p = Params {
+            kc1: -14.61506354805119,
+            t1: 6.416492658847624,
+            vb: 0.6787861546352015,
+            n0: 2.6762792690404518,
+            xi: 0.07865100881999379,
+            sigma0: 24.7640280076027,
+            sigma1: 3.299284857882435,
+            sigma2: 0.0014026101430601235,
+            mu_s: 0.29463710645058616,
+            mu_k: 0.1033543528111153,
+            vs: 0.1981133764185008,
+        };
+        let ind = independent_roots(&p, 120);
+        let unstable: usize = ind
+            .iter()
+            .filter(|q| q.re > 0.0)
+            .map(|q| if q.im == 0.0 { 1 } else { 2 })
+            .sum();
+        assert_eq!(unstable, 4, "{ind:?}");
+        let near_axis = ind
+            .iter()
+            .find(|q| q.re > 0.0 && q.re < 1e-4)
+            .expect("the pair just right of the axis");
+        assert!((near_axis.im - 0.99564).abs() < 1e-4, "{near_axis}");
+        let ps = point_stability(&p, &SpectralOptions::default()).unwrap();
+        assert_eq!(ps.n_unstable, unstable, "{ps:?}");
+        // and at the coarsest level alone
+        let coarse = SpectralOptions {
+            nodes: Some(8),
+            ..SpectralOptions::default()
+        };
+        assert_eq!(point_stability(&p, &coarse).unwrap().n_unstable, unstable);
+    }
+
     #[test]
     fn lower_and_upper_critical_velocities_without_control() {
         // kc1 = 0: the Hopf condition is Routh–Hurwitz α1 α2 = a0 with ω² = α1
