@@ -9,8 +9,10 @@ use integrator::root::itp;
 /// Extremes are exact up to the dense output: interior extrema of `x` and `u` are located as
 /// sign changes of the dense derivative and bracketed to about 1e-15 of the step by the ITP
 /// method ([`integrator::root::itp`]). The stick fraction is the measure of
-/// `{|vr| ≤ stick_tol}` by the midpoint rule on 8 sub-intervals per step; the mean of `x`
-/// integrates the dense polynomials exactly.
+/// `{|vr| ≤ stick_tol}`: on 8 sub-intervals per step, the part of a sub-interval up to the
+/// band's edge where `|vr| − stick_tol` changes sign across it (the edge bracketed by ITP),
+/// else the whole sub-interval if its midpoint lies in the band; the mean of `x` integrates
+/// the dense polynomials exactly.
 ///
 /// `period`: upward crossings of `x` through its window mean `m` are detected on line against
 /// the running mean `m(t)` of `x` over `[a, t]` and moved to the final mean by one Newton
@@ -188,7 +190,7 @@ impl Accumulator {
         if hi <= lo {
             return;
         }
-        // stick fraction (midpoint rule on 8 panels), mean crossings on the panel ends
+        // stick fraction (8 panels, edges of the band located), mean crossings on the panel ends
         const N: usize = 8;
         let w = (th_hi - th_lo) / N as f64;
         let m = if self.elapsed > 0.0 {
@@ -206,13 +208,36 @@ impl Accumulator {
         }
         let mut prev_th = th_lo;
         let mut prev_vr = self.vb - horner(pu, th_lo);
+        // g ≥ 0 on the stick set {|vr| ≤ stick_tol}
+        let (vb, stick_tol) = (self.vb, self.stick_tol);
+        let g = |th: f64| stick_tol - (vb - horner(pu, th)).abs();
+        let mut g_prev = g(th_lo);
         for q in 0..N {
             let th_mid = th_lo + (q as f64 + 0.5) * w;
             let th_end = th_lo + (q + 1) as f64 * w;
             let u_mid = horner(pu, th_mid);
-            if (self.vb - u_mid).abs() <= self.stick_tol {
+            let g_end = g(th_end);
+            let inside = |v: f64| v >= 0.0;
+            if inside(g_prev) != inside(g_end) {
+                // a panel the boundary of the stick set crosses: the part inside, to the zero
+                // of g bracketed by ITP (the midpoint rule would count all or nothing)
+                let (a, b) = (prev_th, th_end);
+                let f = |th: f64| Some(g(th));
+                let root = if g_prev == 0.0 {
+                    a
+                } else if g_end == 0.0 {
+                    b
+                } else {
+                    let (l, r) =
+                        itp(f, (a, g_prev), (b, g_end), w * ROOT_WIDTH).unwrap_or((th_mid, th_mid));
+                    0.5 * (l + r)
+                };
+                let part = if inside(g_prev) { root - a } else { b - root };
+                self.stick_time += part * h;
+            } else if (vb - u_mid).abs() <= stick_tol {
                 self.stick_time += w * h;
             }
+            g_prev = g_end;
             self.note_u(u_mid);
             // vr changing sign between samples has passed through 0: that is sticking too
             let vr_end = self.vb - horner(pu, th_end);
@@ -391,6 +416,35 @@ mod tests {
 
     fn accumulator() -> Accumulator {
         Accumulator::new(0.0, 10.0, 10.0, 1e-6, 0.0)
+    }
+
+    /// The stick fraction is the exact measure of `{|vb − u| ≤ stick_tol}` where the band's
+    /// edges fall inside the panels (the midpoint rule alone is off by up to a panel per
+    /// edge: 0.125 instead of 0.2 in the first case): a linear and a quadratic u on one step.
+    #[test]
+    fn the_stick_fraction_measures_the_band_to_its_edges() {
+        let (vb, tol) = (0.5, 0.01);
+        for (c, len) in [(0.3, 1.0), (0.7, 3.0), (0.123, 0.5)] {
+            let mut acc = Accumulator::new(0.0, len, vb, tol, 0.0);
+            // u = vb + (θ − c)·0.1 on one step of length `len`: |vr| ≤ tol for
+            // |θ − c| ≤ 0.1, i.e. a share 0.2 of the step (c ± 0.1 inside [0, 1])
+            let pu = [vb - 0.1 * c, 0.1, 0.0];
+            acc.observe_poly(0.0, len, &[0.0, 1.0, 0.0], &pu);
+            let share = acc.stick_time / acc.elapsed;
+            assert!((share - 0.2).abs() < 1e-12, "c = {c}: {share}");
+            // a quadratic through the band: u = vb − tol + 0.2 (θ − c)²
+            let mut acc = Accumulator::new(0.0, len, vb, tol, 0.0);
+            let pu = [vb - tol + 0.2 * c * c, -0.4 * c, 0.2];
+            acc.observe_poly(0.0, len, &[0.0, 1.0, 0.0], &pu);
+            // inside where 0.2 (θ − c)² ≤ 2 tol: |θ − c| ≤ √0.1 (clipped to [0, 1])
+            let r = 0.1f64.sqrt();
+            let exact = ((c + r).min(1.0) - (c - r).max(0.0)).max(0.0);
+            let share = acc.stick_time / acc.elapsed;
+            assert!(
+                (share - exact).abs() < 1e-12,
+                "c = {c}: {share} against {exact}"
+            );
+        }
     }
 
     #[test]
