@@ -228,8 +228,8 @@ impl Accumulator {
                 } else if g_end == 0.0 {
                     b
                 } else {
-                    let (l, r) =
-                        itp(f, (a, g_prev), (b, g_end), w * ROOT_WIDTH).unwrap_or((th_mid, th_mid));
+                    let (l, r) = itp(f, (a, g_prev), (b, g_end), w * STICK_EDGE_WIDTH)
+                        .unwrap_or((th_mid, th_mid));
                     0.5 * (l + r)
                 };
                 let part = if inside(g_prev) { root - a } else { b - root };
@@ -371,6 +371,10 @@ pub(super) fn slope_root<const N: usize>(p: &[f64; N], lo: f64, hi: f64) -> Opti
 /// Relative width to which the roots on a step are bracketed (what 50 bisections give).
 const ROOT_WIDTH: f64 = 1.0 / (1u64 << 50) as f64;
 
+/// Relative width to which an edge of the stick band is bracketed in its panel (what 30
+/// bisections give): the stick time to 1e-9 of a panel per edge.
+const STICK_EDGE_WIDTH: f64 = 1.0 / (1u64 << 30) as f64;
+
 pub(super) fn empty_summary() -> Summary {
     Summary {
         amplitude: f64::NAN,
@@ -431,7 +435,7 @@ mod tests {
             let pu = [vb - 0.1 * c, 0.1, 0.0];
             acc.observe_poly(0.0, len, &[0.0, 1.0, 0.0], &pu);
             let share = acc.stick_time / acc.elapsed;
-            assert!((share - 0.2).abs() < 1e-12, "c = {c}: {share}");
+            assert!((share - 0.2).abs() < 1e-9, "c = {c}: {share}");
             // a quadratic through the band: u = vb − tol + 0.2 (θ − c)²
             let mut acc = Accumulator::new(0.0, len, vb, tol, 0.0);
             let pu = [vb - tol + 0.2 * c * c, -0.4 * c, 0.2];
@@ -441,7 +445,7 @@ mod tests {
             let exact = ((c + r).min(1.0) - (c - r).max(0.0)).max(0.0);
             let share = acc.stick_time / acc.elapsed;
             assert!(
-                (share - exact).abs() < 1e-12,
+                (share - exact).abs() < 1e-9,
                 "c = {c}: {share} against {exact}"
             );
         }
