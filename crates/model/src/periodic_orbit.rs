@@ -86,12 +86,48 @@ impl LuGrePeriodic {
     /// `(p, ω)` by Newton (`∂/∂ω` exact, `∂/∂p` by a central difference) to 1e-13. The
     /// smoothing moves the Hopf points of the paper's gains, for ε = 1e-4, by 2–3e-8 at the
     /// upper ones, 1.2–6.5e-6 at the lower ones near vb = 0.02–0.04 (kc1 = 4 … 9) and 1.1e-4
-    /// at the lower one of kc1 = 1 (vb ≈ 0.0084). `h` unchanged where Newton does not converge
-    /// to a point within 10 % of it.
+    /// at the lower one of kc1 = 1 (vb ≈ 0.0084); at low vb with a stiff bristle far more
+    /// (kc1 0.372 → 0.139 at vb = 0.0055, σ0 = 13 830). Newton from `h` is taken where it
+    /// lands within 10 % of it; else the point is followed from ε = 0 to this ε in 16 steps
+    /// uniform in ε² (the shift grows like ε²), Newton from the last point at each, so that
+    /// the point returned is the one connected to `h`. `h` unchanged where that fails too.
     pub fn hopf_near(&self, h: &HopfInRange) -> HopfInRange {
         if self.smoothing == 0.0 {
             return *h;
         }
+        let at = |(param, omega): (f64, f64)| HopfInRange {
+            param,
+            omega,
+            side: h.side,
+        };
+        let near = |(p, w): (f64, f64)| {
+            (p - h.param).abs() <= 0.1 * h.param.abs().max(1e-3)
+                && (w - h.omega).abs() <= 0.1 * h.omega.abs()
+        };
+        if let Some(x) = self.hopf_newton(h.param, h.omega)
+            && near(x)
+        {
+            return at(x);
+        }
+        const STEPS: u32 = 16;
+        let mut x = (h.param, h.omega);
+        for k in 1..=STEPS {
+            let eps = self.smoothing * (f64::from(k) / f64::from(STEPS)).sqrt();
+            let q = Self {
+                smoothing: eps,
+                ..self.clone()
+            };
+            match q.hopf_newton(x.0, x.1) {
+                Some(y) => x = y,
+                None => return *h,
+            }
+        }
+        at(x)
+    }
+
+    /// Newton on `det Δ(iω; p) = 0` from `(p, w)` ([`Self::hopf_near`]); `None` where it
+    /// does not converge to 1e-13 within 30 iterations.
+    fn hopf_newton(&self, p0: f64, w0: f64) -> Option<(f64, f64)> {
         let ad = AutoDiffProblem(self.clone());
         let nd = self.n_delays();
         let one = Complex64::new(1.0, 0.0);
@@ -138,7 +174,7 @@ impl LuGrePeriodic {
             }
             (det3(&m), dd)
         };
-        let (mut p, mut w) = (h.param, h.omega);
+        let (mut p, mut w) = (p0, w0);
         for _ in 0..30 {
             let (f, fw) = det(p, w);
             let hp = 1e-6 * p.abs().max(1e-3);
@@ -146,30 +182,20 @@ impl LuGrePeriodic {
             // [Re fp, Re fw; Im fp, Im fw] (dp, dw) = −(Re f, Im f)
             let jac = fp.re * fw.im - fw.re * fp.im;
             if !(jac.is_finite() && jac != 0.0) {
-                return *h;
+                return None;
             }
             let dp = -(f.re * fw.im - fw.re * f.im) / jac;
             let dw = -(fp.re * f.im - f.re * fp.im) / jac;
             p += dp;
             w += dw;
             if !(p.is_finite() && w.is_finite()) {
-                return *h;
+                return None;
             }
             if dp.abs() <= 1e-13 * p.abs().max(1e-3) && dw.abs() <= 1e-13 * w.abs() {
-                let near = (p - h.param).abs() <= 0.1 * h.param.abs().max(1e-3)
-                    && (w - h.omega).abs() <= 0.1 * h.omega.abs();
-                return if near {
-                    HopfInRange {
-                        param: p,
-                        omega: w,
-                        side: h.side,
-                    }
-                } else {
-                    *h
-                };
+                return Some((p, w));
             }
         }
-        *h
+        None
     }
 }
 

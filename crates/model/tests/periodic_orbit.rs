@@ -972,3 +972,77 @@ fn smoothed_hopf_points_match_ddebiftool() {
         }
     }
 }
+
+/// A random point of the sweep box at low vb with a stiff bristle, continued in kc1: the
+/// smoothing (ε = 1e-4) moves its Hopf point from the exact law's kc1 = 0.3717 to about 0.139,
+/// where the smoothed branch emanates. The reported Hopf point is that one: the branch's
+/// first points, extrapolated to zero amplitude (A² linear in kc1), land on it, and their
+/// period on 2π/ω.
+#[test]
+fn a_hopf_point_moved_far_by_the_smoothing_is_where_the_branch_starts() {
+    let p = Params {
+        kc1: 0.0,
+        t1: 0.3261,
+        vb: 0.005454,
+        n0: 1.207,
+        xi: 0.03719,
+        sigma0: 13830.0,
+        sigma1: 11.17,
+        sigma2: 0.06576,
+        mu_s: 0.3286,
+        mu_k: 0.09449,
+        vs: 0.1263,
+    };
+    let exact = PeriodicOrbitOptions {
+        param: "kc1".into(),
+        range: (-2.0, 15.0),
+        start: Start::All,
+        smoothing: 0.0,
+        numerics: periodic::Options {
+            max_points: 3,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let smoothed = PeriodicOrbitOptions {
+        smoothing: 1e-4,
+        numerics: periodic::Options {
+            max_points: 6,
+            ..Default::default()
+        },
+        ..exact.clone()
+    };
+    let hopf_exact: Vec<f64> = periodic_orbit_branches(&p, &exact)
+        .unwrap()
+        .iter()
+        .map(|b| b.hopf_param)
+        .collect();
+    assert!(
+        hopf_exact.iter().any(|h| (h - 0.37166).abs() < 1e-4),
+        "{hopf_exact:?}"
+    );
+    let branches = periodic_orbit_branches(&p, &smoothed).unwrap();
+    let b = branches
+        .iter()
+        .find(|b| b.hopf_param < 0.3)
+        .unwrap_or_else(|| {
+            panic!(
+                "no smoothed Hopf point moved off the exact law's: {:?}",
+                branches.iter().map(|b| b.hopf_param).collect::<Vec<_>>()
+            )
+        });
+    let (a, c) = (&b.points[1], &b.points[2]);
+    let slope = (c.amplitude.powi(2) - a.amplitude.powi(2)) / (c.param - a.param);
+    let zero = a.param - a.amplitude.powi(2) / slope;
+    assert!(
+        (zero - b.hopf_param).abs() < 2e-3,
+        "extrapolated {zero} against the reported {}",
+        b.hopf_param
+    );
+    let period = 2.0 * std::f64::consts::PI / b.omega;
+    assert!(
+        (b.points[0].period - period).abs() < 1e-3 * period,
+        "{} against 2π/ω = {period}",
+        b.points[0].period
+    );
+}
