@@ -258,7 +258,7 @@ pub fn main_with(cli: Cli) -> Result<u8, CliError> {
                         st.missing,
                         if st.abandoned > 0 {
                             format!(
-                                " ({} were still running after the {grace} s grace period)",
+                                " ({} started jobs were not saved: still running when the {grace} s grace period ended, or finished behind one that was, since rows are saved in job order)",
                                 st.abandoned
                             )
                         } else {

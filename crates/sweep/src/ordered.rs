@@ -52,8 +52,8 @@ pub enum Outcome {
     Stopped {
         /// Positions delivered (a prefix).
         delivered: u64,
-        /// Positions whose jobs were running when the grace period ended (their outputs are
-        /// dropped).
+        /// Positions handed out but not delivered when the grace period ended: jobs still
+        /// running, and jobs finished behind one of them (their outputs are dropped).
         abandoned: u64,
     },
 }

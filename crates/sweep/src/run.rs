@@ -170,7 +170,8 @@ pub struct RunSummary {
 pub struct Stopped {
     /// Jobs of the shard still missing.
     pub missing: u64,
-    /// Jobs that were running when the grace period ended (their results are dropped).
+    /// Jobs started but not saved when the grace period ended: still running, or finished
+    /// behind one that was (rows are saved in job order; their results are dropped).
     pub abandoned: u64,
 }
 
