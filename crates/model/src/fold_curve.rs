@@ -539,7 +539,9 @@ pub fn fold_curves(
                 .special
                 .iter()
                 .filter_map(move |sp| match (sp.kind, &sp.orbit) {
-                    (SpecialKind::Fold, Some(orbit)) => Some((bi, sp.param, orbit)),
+                    // (a fold only detected, e.g. in the last step before a branch arrives at
+                    // its Hopf point, is no start: the fold system does not converge from it)
+                    (SpecialKind::Fold, Some(orbit)) if sp.refined => Some((bi, sp.param, orbit)),
                     _ => None,
                 })
         })

@@ -373,3 +373,59 @@ fn curve_end_at_t1_1_is_the_gain_where_l1_changes_sign() {
     assert!((gh.p1 - root.location.vb).abs() < 1e-8);
     assert!(gh.l2 < 0.0 && gh.l1.abs() < 1e-9 * gh.l1_scale, "{gh:?}");
 }
+
+/// A random point of the sweep box (t1 = 0.797, n0 = 1.22, xi = 0.063, sigma0 = 135,
+/// vs = 0.090 at kc1 = 5): its branch from the upper Hopf point detects a fold at
+/// vb = 0.019288 in its last steps before it arrives at the lower Hopf point, too close to
+/// it to be refined. Curves start at the refined folds only, and every leg of those runs.
+#[test]
+fn curves_start_at_the_refined_folds_only() {
+    let p = Params {
+        kc1: 5.0,
+        t1: 0.7966002315733807,
+        n0: 1.2154991019213366,
+        xi: 0.06342265985065579,
+        sigma0: 135.23227460987874,
+        vs: 0.09002203424601336,
+        ..Params::paper()
+    };
+    let branch = PeriodicOrbitOptions {
+        range: (0.005, 0.6),
+        ..Default::default()
+    };
+    let folds: Vec<(f64, bool)> = periodic_orbit_branches(&p, &branch)
+        .unwrap()
+        .iter()
+        .flat_map(|b| b.branch.special.iter())
+        .filter(|s| s.kind == SpecialKind::Fold)
+        .map(|s| (s.param, s.refined))
+        .collect();
+    assert!(
+        folds
+            .iter()
+            .any(|&(v, r)| !r && (v - 0.019288).abs() < 1e-5),
+        "{folds:?}"
+    );
+    let refined: Vec<f64> = folds.iter().filter(|f| f.1).map(|f| f.0).collect();
+    let opts = FoldCurveOptions {
+        branch,
+        curve_param: "kc1".into(),
+        curve_range: (4.95, 5.05),
+        ..Default::default()
+    };
+    let curves = fold_curves(&p, &opts).unwrap();
+    let mut starts: Vec<f64> = curves.iter().map(|c| c.start_p1).collect();
+    starts.sort_by(f64::total_cmp);
+    let mut want = refined.clone();
+    want.sort_by(f64::total_cmp);
+    assert_eq!(starts, want);
+    for c in &curves {
+        for e in &c.ends {
+            assert!(
+                !matches!(e, CurveEnd::Failed { .. }),
+                "curve {}: {e:?}",
+                c.id
+            );
+        }
+    }
+}
