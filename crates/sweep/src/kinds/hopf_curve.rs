@@ -53,6 +53,35 @@ impl Default for Settings {
     }
 }
 
+/// From this `t1_max` on, `stickslip plan` says what a job will cost.
+const T1_MAX_COSTLY: f64 = 20.0;
+
+/// The cost of a job with a long `t1_max`, which grows about like `t1_max⁴` (more branches,
+/// and a larger N for the on-boundary check of each sample): measured 1.7 s at 30 and 13 s
+/// at 50 on one core at the paper's parameters (docs/config.md).
+fn t1_max_cost_note(t1_max: f64) -> Option<String> {
+    (t1_max >= T1_MAX_COSTLY).then(|| {
+        let seconds = 1.7 * (t1_max / 30.0).powi(4);
+        format!(
+            "t1_max = {t1_max}: the cost grows about like t1_max^4, roughly {} per job on one core",
+            fmt_seconds(seconds)
+        )
+    })
+}
+
+/// `s` rounded for a plan line: about two significant figures, in s, min or h.
+fn fmt_seconds(s: f64) -> String {
+    if s < 10.0 {
+        format!("{s:.1} s")
+    } else if s < 60.0 {
+        format!("{s:.0} s")
+    } else if s < 3600.0 {
+        format!("{:.1} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
+    }
+}
+
 crate::record! {
     /// branch, piece, omega, on_boundary (kc1 and t1 are the parameter columns: the curve's
     /// point).
@@ -163,6 +192,10 @@ impl Kind for Settings {
         RowsPerJob::AtLeastOne("curve sample")
     }
 
+    fn plan_notes(&self, _jobs: u64) -> Vec<String> {
+        t1_max_cost_note(self.t1_max).into_iter().collect()
+    }
+
     const FIGURE: Option<FigureFn> = Some(crate::plot::hopf_curve::figure);
 
     fn describe(&self) -> Vec<(String, String)> {
@@ -173,5 +206,22 @@ impl Kind for Settings {
         ];
         v.extend(self.spectral.describe_as("spectral."));
         v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_t1_max_gets_a_cost_note_that_grows_like_its_fourth_power() {
+        assert_eq!(t1_max_cost_note(3.0), None);
+        assert_eq!(t1_max_cost_note(19.9), None);
+        let at = |t: f64| t1_max_cost_note(t).expect("a note from t1_max = 20 on");
+        assert!(at(30.0).ends_with("roughly 1.7 s per job on one core"), "{}", at(30.0));
+        assert!(at(50.0).ends_with("roughly 13 s per job on one core"), "{}", at(50.0));
+        // 1.7 s · (100/30)^4 = 210 s, 1.7 s · (1000/30)^4 = 583 h
+        assert!(at(100.0).contains("roughly 3.5 min"), "{}", at(100.0));
+        assert!(at(1000.0).contains("roughly 583.0 h"), "{}", at(1000.0));
     }
 }
