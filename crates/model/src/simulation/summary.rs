@@ -16,12 +16,13 @@ use integrator::root::itp;
 ///
 /// `period`: upward crossings of `x` through its window mean `m` are detected on line against
 /// the running mean `m(t)` of `x` over `[a, t]` and moved to the final mean by one Newton
-/// step, `t_c += (m − m(t_c)) / x'(t_c)`; period = (last − first)/(n − 1) for n ≥ 2 crossings,
-/// `None` with fewer or when the amplitude is below `1e-6 max(1, |x_s|)`. A crossing where the
-/// running mean was still far from the final one, `|m − m(t_c)| > amplitude / 10` (at the
-/// start of the window the running mean follows `x` itself), is not a crossing of `m` and is
-/// dropped, as is one whose corrected time leaves the window: with a small slope there the
-/// Newton step would throw it anywhere.
+/// step, `t_c += (m − m(t_c)) / x'(t_c)`. A crossing where the running mean was still far from
+/// the final one, `|m − m(t_c)| > amplitude / 10` (at the start of the window the running mean
+/// follows `x` itself), is not a crossing of `m` and is dropped, as is one whose corrected time
+/// leaves the window (with a small slope there the Newton step would throw it anywhere); the
+/// period is (last − first)/(n − 1) over the n ≥ 2 crossings after the last dropped one (so
+/// that no interval is missing from the count), `None` with fewer or when the amplitude is
+/// below `1e-6 max(1, |x_s|)`.
 ///
 /// `decayed` (a heuristic for "decays to the sliding equilibrium `x_s`", not a proof): with `D_1, D_2, D_3` the largest
 /// `|x − x_s|` on the three thirds of the window, the motion has decayed if it never sticks
@@ -284,22 +285,30 @@ impl Accumulator {
         } else {
             f64::NAN
         };
-        let corrected: Vec<f64> = self
+        // each crossing moved to the final mean, or None where it is dropped
+        let corrected: Vec<Option<f64>> = self
             .crossings
             .iter()
-            .filter(|&&(_, m, _)| (mean - m).abs() <= 0.1 * amplitude)
             .map(|&(tc, m, slope)| {
-                if slope > 0.0 {
+                let t = if slope > 0.0 {
                     tc + (mean - m) / slope
                 } else {
                     tc
-                }
+                };
+                ((mean - m).abs() <= 0.1 * amplitude && (self.a..=self.b).contains(&t)).then_some(t)
             })
-            .filter(|&t| (self.a..=self.b).contains(&t))
             .collect();
-        let period = if corrected.len() >= 2 && amplitude > floor {
-            let n = corrected.len();
-            Some((corrected[n - 1] - corrected[0]) / (n - 1) as f64)
+        // the period from the unbroken run of crossings after the last dropped one: a
+        // crossing dropped between kept ones would make (last − first)/(n − 1) count one
+        // interval too few
+        let run_start = corrected
+            .iter()
+            .rposition(Option::is_none)
+            .map_or(0, |i| i + 1);
+        let run: Vec<f64> = corrected[run_start..].iter().flatten().copied().collect();
+        let period = if run.len() >= 2 && amplitude > floor {
+            let n = run.len();
+            Some((run[n - 1] - run[0]) / (n - 1) as f64)
         } else {
             None
         };
@@ -465,6 +474,39 @@ mod tests {
         assert!((t - 1.25).abs() < 1e-13, "{t}");
         assert_eq!(m, -0.5);
         assert!((slope - 2.0).abs() < 1e-12, "{slope}");
+    }
+
+    /// A crossing dropped between kept ones (the running mean was still off there) must not
+    /// shorten the count of intervals: the period is taken over the crossings after it. On a
+    /// motion with three crossings per cycle, 12.30, 17.39 and 13.86 apart (t1 = 2.5, kc1 = 2,
+    /// vb = 0.02), a dropped second crossing gave 15.20, 14.35 over the crossings after it.
+    #[test]
+    fn a_crossing_dropped_between_kept_ones_does_not_stretch_the_period() {
+        let mut acc = accumulator();
+        // window mean 0 and amplitude 1
+        (acc.x_max, acc.x_min, acc.integral, acc.elapsed) = (1.0, -1.0, 0.0, 10.0);
+        // crossings every 1.0 from t = 1; the one at t = 2 was found against a running mean
+        // of 0.5, more than a tenth of the amplitude from the final 0: dropped
+        acc.crossings = vec![
+            (1.0, 0.0, 1.0),
+            (2.0, 0.5, 1.0),
+            (3.0, 0.0, 1.0),
+            (4.0, 0.0, 1.0),
+            (5.0, 0.0, 1.0),
+        ];
+        let period = acc
+            .finish()
+            .period
+            .expect("three crossings after the dropped one");
+        assert!((period - 1.0).abs() < 1e-15, "{period}");
+        // a dropped last crossing leaves nothing after it: no period
+        acc.crossings.push((6.0, 0.5, 1.0));
+        assert_eq!(acc.finish().period, None);
+        // with none dropped, all crossings count: (5 − 1)/4, the one at 2 kept (moved to 1.95)
+        acc.crossings.pop();
+        acc.crossings[1].1 = 0.05;
+        let period = acc.finish().period.expect("five crossings");
+        assert!((period - 1.0).abs() < 1e-15, "{period}");
     }
 
     #[test]
