@@ -46,13 +46,31 @@ fn bad_configs_exit_2_naming_the_line() {
             "kind = \"eigen\"\n[params]\nvb = -0.1\n",
             3,
             "params.vb",
-            "> 0",
+            "in [1e-12, 1e12]",
+        ),
+        (
+            "kind = \"eigen\"\n[params]\nsigma1 = 1e300\n",
+            3,
+            "params.sigma1",
+            "in [0, 1e12]",
+        ),
+        (
+            "kind = \"eigen\"\n[params]\nvs = 1e-300\n",
+            3,
+            "params.vs",
+            "in [1e-12, 1e12]",
+        ),
+        (
+            "kind = \"eigen\"\n[grid]\nt1 = [0.0, 1e-20, 1.0]\n",
+            3,
+            "grid.t1",
+            "0 (no delay) or in [1e-12, 1e12]",
         ),
         (
             "kind = \"eigen\"\n[params]\nt1 = nan\n",
             3,
             "params.t1",
-            "finite",
+            "NaN is out of range: `t1` must be 0 (no delay) or in [1e-12, 1e12]",
         ),
         (
             "kind = \"eigen\"\n[params]\nkc1 = \"big\"\n",
@@ -70,7 +88,7 @@ fn bad_configs_exit_2_naming_the_line() {
             "kind = \"eigen\"\n[grid]\n\nxi = [0.1, -1]\n",
             4,
             "grid.xi",
-            ">= 0",
+            "in [0, 1e12]",
         ),
         (
             "kind = \"eigen\"\n[grid]\nkc1 = { linspace = [0, 1] }\n",
@@ -88,7 +106,7 @@ fn bad_configs_exit_2_naming_the_line() {
             "kind = \"eigen\"\n[grid]\nvs = { logspace = [-3, 0, 4] }\n",
             3,
             "grid.vs",
-            "> 0",
+            "value -3 is out of range: `vs` must be in [1e-12, 1e12]",
         ),
         (
             "kind = \"eigen\"\n[grid]\nkc1 = { range = [0, 1, 3] }\n",
@@ -274,7 +292,7 @@ fn bad_configs_exit_2_naming_the_line() {
             "kind = \"periodic_orbit\"\n[periodic_orbit]\nrange = [0.0, 1.0]\n",
             3,
             "periodic_orbit.range",
-            "0 is not allowed: must be inside the parameter's allowed range (`vb` allows finite and > 0)",
+            "0 is not allowed: must be inside the parameter's allowed range (`vb` allows in [1e-12, 1e12])",
         ),
         (
             "kind = \"periodic_orbit\"\n[periodic_orbit]\nparam = \"t1\"\nrange = [0.0, 2.0]\n",

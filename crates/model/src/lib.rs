@@ -48,5 +48,5 @@ mod system;
 #[cfg(test)]
 mod test_support;
 
-pub use params::{PARAM_NAMES, Param, ParamError, Params, UnknownParam};
+pub use params::{PARAM_MAX, PARAM_MIN, PARAM_NAMES, Param, ParamError, Params, UnknownParam};
 pub use system::LuGre;

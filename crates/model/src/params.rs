@@ -91,8 +91,8 @@ impl std::str::FromStr for Param {
 ///
 /// | field | paper | meaning | allowed |
 /// |---|---|---|---|
-/// | `kc1` | K_c1 | delayed-feedback gain | finite (either sign: the sign is a design choice) |
-/// | `t1` | T_1 | feedback delay | ≥ 0 (0 switches the feedback off: x(τ−0) − x = 0) |
+/// | `kc1` | K_c1 | delayed-feedback gain | \|kc1\| ≤ 1e12 (either sign: the sign is a design choice) |
+/// | `t1` | T_1 | feedback delay | in [0, 1e12] (0 switches the feedback off: x(τ−0) − x = 0) |
 /// | `vb` | v_b | belt velocity | > 0: the sliding equilibrium has vr = vb, and the linearisation of \|vr\| needs vr ≠ 0 |
 /// | `n0` | N_0 | normal load without control | > 0: the block is pressed on the belt |
 /// | `xi` | ξ | damping ratio | ≥ 0 |
@@ -104,7 +104,8 @@ impl std::str::FromStr for Param {
 /// | `vs` | v_s | Stribeck velocity | > 0: it divides vr in g |
 ///
 /// With μs, μk > 0 the Stribeck curve g stays between them, so g > 0 everywhere.
-/// Every value must be finite.
+/// Every value must be finite and at most [`PARAM_MAX`] = 1e12 in magnitude, and a positive
+/// one at least [`PARAM_MIN`] = 1e-12 ([`Range`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Params {
     /// Delayed-feedback gain K_c1.
@@ -146,21 +147,31 @@ pub struct ParamError {
 /// An allowed range of one parameter.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Range {
-    /// Any finite value.
+    /// Finite with `|v| ≤` [`PARAM_MAX`].
     Finite,
-    /// Finite and ≥ 0.
+    /// In `[0, PARAM_MAX]`.
     NonNegative,
-    /// Finite and > 0.
+    /// In `[PARAM_MIN, PARAM_MAX]`.
     Positive,
 }
+
+/// The largest magnitude of any parameter. Far beyond physical values (the sweep ranges reach
+/// σ0 = 1e5), it keeps the products in the model (σ0 |vr| / g_S, n0 σ1 ∂z'/∂u, the spectral
+/// generator's entries) many orders of magnitude inside double precision: at σ1 = 1e300 the
+/// rightmost root overflowed and the eigenvalue solve returned a wrong root as `ok`.
+pub const PARAM_MAX: f64 = 1e12;
+
+/// The smallest value of a positive parameter (vb, n0, σ0, μs, μk, vs): at vs = 1e-300 the
+/// Stribeck slope `−2 (v/vs²) e^{−(v/vs)²}` is `∞ · 0`.
+pub const PARAM_MIN: f64 = 1e-12;
 
 impl Range {
     /// The range in words, as error messages print it.
     pub fn describe(self) -> &'static str {
         match self {
-            Range::Finite => "finite",
-            Range::NonNegative => "finite and >= 0",
-            Range::Positive => "finite and > 0",
+            Range::Finite => "finite with |value| <= 1e12",
+            Range::NonNegative => "in [0, 1e12]",
+            Range::Positive => "in [1e-12, 1e12]",
         }
     }
 
@@ -168,9 +179,9 @@ impl Range {
     pub fn contains(self, v: f64) -> bool {
         v.is_finite()
             && match self {
-                Range::Finite => true,
-                Range::NonNegative => v >= 0.0,
-                Range::Positive => v > 0.0,
+                Range::Finite => v.abs() <= PARAM_MAX,
+                Range::NonNegative => (0.0..=PARAM_MAX).contains(&v),
+                Range::Positive => (PARAM_MIN..=PARAM_MAX).contains(&v),
             }
     }
 }
@@ -310,21 +321,37 @@ mod tests {
     }
 
     #[test]
-    fn positive_parameters_reject_zero_and_negative() {
+    fn positive_parameters_reject_zero_negative_and_tiny_values() {
         for name in ["vb", "n0", "sigma0", "mu_s", "mu_k", "vs"] {
-            check(name, 0.0, "finite and > 0");
-            check(name, -0.5, "finite and > 0");
+            check(name, 0.0, "in [1e-12, 1e12]");
+            check(name, -0.5, "in [1e-12, 1e12]");
+            check(name, 0.99e-12, "in [1e-12, 1e12]");
+            check(name, 1.01e12, "in [1e-12, 1e12]");
+            for ok in [1e-12, 1e12] {
+                let mut p = Params::paper();
+                p.set(name, ok);
+                assert_eq!(p.validate(), Ok(()), "{name} = {ok} is allowed");
+            }
         }
     }
 
     #[test]
     fn non_negative_parameters_reject_negative_and_accept_zero() {
         for name in ["t1", "xi", "sigma1", "sigma2"] {
-            check(name, -1e-3, "finite and >= 0");
-            let mut p = Params::paper();
-            p.set(name, 0.0);
-            assert_eq!(p.validate(), Ok(()), "{name} = 0 is allowed");
+            check(name, -1e-3, "in [0, 1e12]");
+            check(name, 1.01e12, "in [0, 1e12]");
+            for ok in [0.0, 1e-300, 1e12] {
+                let mut p = Params::paper();
+                p.set(name, ok);
+                assert_eq!(p.validate(), Ok(()), "{name} = {ok} is allowed");
+            }
         }
+    }
+
+    #[test]
+    fn the_gain_is_bounded_in_magnitude() {
+        check("kc1", 1.01e12, "finite with |value| <= 1e12");
+        check("kc1", -1.01e12, "finite with |value| <= 1e12");
     }
 
     #[test]

@@ -63,12 +63,18 @@ impl CriticalVelocityOptions {
     /// Check the search options (the spectral options are checked by the spectral method):
     /// the first violation as [`ChartError::InvalidOption`].
     pub fn validate(&self) -> Result<(), ChartError> {
-        check_range("vb_min", self.vb_min, self.vb_min > 0.0, "finite and > 0")?;
+        let vb = crate::Param::Vb.range();
+        check_range(
+            "vb_min",
+            self.vb_min,
+            vb.contains(self.vb_min),
+            vb.describe(),
+        )?;
         check_range(
             "vb_max",
             self.vb_max,
-            self.vb_max > self.vb_min,
-            "finite and > vb_min",
+            self.vb_max > self.vb_min && vb.contains(self.vb_max),
+            "> vb_min and in [1e-12, 1e12]",
         )?;
         check_range("points", self.points as f64, self.points >= 2, ">= 2")?;
         check_range("tol", self.tol, self.tol > 0.0, "finite and > 0")

@@ -90,16 +90,25 @@ impl Ctx<'_> {
     }
 }
 
-/// Whether `x` is allowed for parameter `p` (the model's range, [`Param::range`]);
-/// `Err(allowed range in words)` if not.
+/// Whether `x` is allowed for parameter `p` in a config (the model's range, [`Param::range`],
+/// and for `t1` either 0, no delay, or at least [`model::PARAM_MIN`]: below that the delay's
+/// roots lie near `Re s ≈ ln|kc1 t1| / t1`, beyond what the spectral solve resolves, while the
+/// rightmost root is the t1 = 0 one to rounding); `Err(allowed range in words)` if not.
 pub fn param_check(p: Param, x: f64) -> Result<(), &'static str> {
     let r = p.range();
-    if r.contains(x) {
+    if p == Param::T1 && x > 0.0 && x < model::PARAM_MIN {
+        Err(T1_ALLOWED)
+    } else if r.contains(x) {
         Ok(())
+    } else if p == Param::T1 {
+        Err(T1_ALLOWED)
     } else {
         Err(r.describe())
     }
 }
+
+/// The allowed values of `t1` in a config, in words.
+pub const T1_ALLOWED: &str = "0 (no delay) or in [1e-12, 1e12]";
 
 /// `"a", "b", "c"`.
 pub fn quoted<S: AsRef<str>>(items: &[S]) -> String {

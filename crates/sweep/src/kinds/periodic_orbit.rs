@@ -664,7 +664,7 @@ mod tests {
             ("smoothing = -1e-4", "periodic_orbit.smoothing", ">= 0"),
             ("range = [0.5, 0.1]", "periodic_orbit.range", "low < high"),
             ("range = [0.1]", "periodic_orbit.range", "two numbers"),
-            ("range = [-0.1, 0.5]", "periodic_orbit.range", "> 0"),
+            ("range = [-0.1, 0.5]", "periodic_orbit.range", "in [1e-12, 1e12]"),
             ("start = \"middle\"", "periodic_orbit.start", "\"upper\""),
             ("param = \"kc2\"", "periodic_orbit.param", "kc1"),
             ("param = \"kc1\"", "periodic_orbit.range", "missing"),
