@@ -23,6 +23,9 @@ use model::{Param, Params};
 use serde::Deserialize;
 use toml::Spanned;
 
+
+/// The default `curve_step_max` is at least `curve_range`'s width over this many steps.
+const CURVE_STEPS_ACROSS: f64 = 400.0;
 /// Most Hopf-curve samples per job.
 const MAX_HOPF_SAMPLES: i64 = 10_000;
 
@@ -290,10 +293,14 @@ impl Kind for Settings {
         }
         let dn = &d.numerics;
         let bn = &branch.options.numerics;
+        // the default step lets a leg cross a wide box within CURVE_STEPS_ACROSS steps: the
+        // arclength counts the curve parameter in its own units, so a curve in σ0 over
+        // [30, 1e4] at 0.05 a step ended at max_points after 80–120
+        let across = (curve_range.1 - curve_range.0) / CURVE_STEPS_ACROSS;
         let curve_step_max = cx.float(
             &r.curve_step_max,
             &key("curve_step_max"),
-            dn.step_max.max(bn.step),
+            dn.step_max.max(bn.step).max(across),
             Check::Positive,
         )?;
         if curve_step_max < bn.step {
@@ -608,5 +615,18 @@ mod tests {
         assert_eq!(s.options.end_amplitude, 0.01);
         assert_eq!(s.hopf_samples, 7);
         assert_eq!(s.options.threads, 1, "set by the run loop, not the config");
+    }
+
+    /// The default largest curve step grows with a wide `curve_range` (σ0 over [30, 1e4]: its
+    /// width over 400 steps), and stays 0.05 for the ranges of kc1, t1 or n0 up to 20 wide.
+    #[test]
+    fn the_default_curve_step_follows_a_wide_curve_range() {
+        let s = settings("curve_param = \"sigma0\"\ncurve_range = [30.0, 10000.0]\n");
+        assert_eq!(s.options.numerics.step_max, (10000.0 - 30.0) / 400.0);
+        let s = settings("curve_param = \"sigma0\"\ncurve_range = [30.0, 10000.0]\ncurve_step_max = 0.2\n");
+        assert_eq!(s.options.numerics.step_max, 0.2, "an explicit value stands");
+        for section in ["", "curve_range = [0.05, 20.0]\n", "curve_param = \"n0\"\ncurve_range = [0.2, 3.0]\n"] {
+            assert_eq!(settings(section).options.numerics.step_max, 0.05, "{section}");
+        }
     }
 }
