@@ -205,7 +205,9 @@ pub enum PeriodicError {
     #[error("non-finite right-hand side or delay")]
     NotFinite,
     /// The collocation Jacobian was numerically singular.
-    #[error("singular collocation Jacobian")]
+    #[error(
+        "singular collocation Jacobian (a mesh too coarse for the orbit, few intervals of low degree, is a common cause)"
+    )]
     Singular,
 }
 
