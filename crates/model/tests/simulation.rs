@@ -425,6 +425,44 @@ fn period_right_after_a_switch_is_that_of_the_growing_mode() {
     );
 }
 
+/// With a vb schedule the window's stick tests use the belt velocity of each stage: over a
+/// window made of two stages, `stick` is that of either stage's segment and `stick_fraction`
+/// their time-weighted mean (each segment summary has one stage's vb throughout). A stick-slip
+/// stage at vb = 0.03 followed by a fast belt, vb = 1, that never sticks.
+#[test]
+fn stick_over_a_vb_schedule_uses_the_belt_velocity_of_each_stage() {
+    let p = Params {
+        vb: 0.03,
+        ..Params::paper()
+    };
+    let o = SimulationOptions {
+        t_end: 80.0,
+        settle: 0.0,
+        segment_settle: Some(0.0),
+        ..SimulationOptions::default()
+    };
+    let sim = simulate(
+        &p,
+        &[ScheduleChange {
+            t: 70.0,
+            name: "vb".into(),
+            value: 1.0,
+        }],
+        &o,
+    );
+    assert!(sim.status.is_ok(), "{}", sim.status);
+    let [slow, fast] = [&sim.segments[0].summary, &sim.segments[1].summary];
+    assert!(slow.stick && slow.stick_fraction > 1e-3, "{slow:?}");
+    assert!(!fast.stick && fast.stick_fraction == 0.0, "{fast:?}");
+    assert!(sim.summary.stick);
+    let want = (70.0 * slow.stick_fraction + 10.0 * fast.stick_fraction) / 80.0;
+    assert!(
+        (sim.summary.stick_fraction - want).abs() < 1e-12,
+        "{} against {want}",
+        sim.summary.stick_fraction
+    );
+}
+
 /// `history_span` makes the final snapshot reach back beyond the run's own delay (for a
 /// continuation into a longer delay), and the snapshot is the solution there: restarting a
 /// run with t1 = 1.5 from it agrees with one continuous run better than restarting from a

@@ -165,6 +165,7 @@ pub fn simulate(p: &Params, schedule: &[ScheduleChange], opts: &SimulationOption
         if k > 0 {
             it.set_system(system(q));
         }
+        global.set_vb(q.vb);
         let mut seg_acc = opts.segment_settle.map(|ss| {
             Accumulator::new(
                 (start + ss).min(end),

@@ -104,6 +104,12 @@ impl Accumulator {
         }
     }
 
+    /// The belt velocity of the schedule stage the next steps belong to: `vr = vb − u` and so
+    /// the stick tests use the vb in force at each time.
+    pub(super) fn set_vb(&mut self, vb: f64) {
+        self.vb = vb;
+    }
+
     pub(super) fn third(&self, s: f64) -> usize {
         (((s - self.a) / (self.b - self.a) * 3.0).floor().max(0.0) as usize).min(2)
     }
