@@ -15,8 +15,11 @@ use integrator::root::itp;
 /// the dense polynomials exactly.
 ///
 /// `period`: upward crossings of `x` through its window mean `m` are detected on line against
-/// the running mean `m(t)` of `x` over `[a, t]` and moved to the final mean by one Newton
-/// step, `t_c += (m − m(t_c)) / x'(t_c)`. A crossing where the running mean was still far from
+/// the running mean `m(t)` of `x` over `[a, t]` and moved to the final mean along the cubic
+/// Taylor model of the dense output there, `t_c += d` with `x'd + x''d²/2 + x'''d³/6 =
+/// m − m(t_c)` (Newton from the linear shift; the linear shift itself where that fails; on a
+/// settled cycle whose first counted crossing lay 0.19 time units from the final mean's, the
+/// period was 2e-3 off with the linear shift, 7e-5 with the cubic). A crossing where the running mean was still far from
 /// the final one, `|m − m(t_c)| > amplitude / 10` (at the start of the window the running mean
 /// follows `x` itself), is not a crossing of `m` and is dropped, as is one whose corrected time
 /// leaves the window (with a small slope there the Newton step would throw it anywhere); the
@@ -71,8 +74,8 @@ pub(super) struct Accumulator {
     stick_time: f64,
     integral: f64,
     elapsed: f64,
-    /// (crossing time, running mean then, slope)
-    crossings: Vec<(f64, f64, f64)>,
+    /// (crossing time, running mean then, Taylor coefficients x', x''/2, x'''/6 there)
+    crossings: Vec<(f64, f64, [f64; 3])>,
     dev: [f64; 3],
     seen: bool,
     /// Whether the last sample of x was below the running mean (`None` before the first).
@@ -274,7 +277,7 @@ impl Accumulator {
                     _ => l,
                 };
                 self.crossings
-                    .push((t_prev + th * h, m, horner_slope(px, th) / h));
+                    .push((t_prev + th * h, m, taylor3(px, th, h)));
             }
             self.below = Some(below);
             prev_th = th_end;
@@ -295,12 +298,10 @@ impl Accumulator {
         let corrected: Vec<Option<f64>> = self
             .crossings
             .iter()
-            .map(|&(tc, m, slope)| {
-                let t = if slope > 0.0 {
-                    tc + (mean - m) / slope
-                } else {
-                    tc
-                };
+            .map(|&(tc, m, c)| {
+                // the cubic model's shift, else (its Newton failed) the linear one
+                let shift = cubic_shift(c, mean - m).or((c[0] > 0.0).then(|| (mean - m) / c[0]));
+                let t = tc + shift?;
                 ((mean - m).abs() <= 0.1 * amplitude && (self.a..=self.b).contains(&t)).then_some(t)
             })
             .collect();
@@ -356,6 +357,46 @@ pub(super) fn horner<const N: usize>(p: &[f64; N], th: f64) -> f64 {
 #[inline]
 pub(super) fn horner_slope<const N: usize>(p: &[f64; N], th: f64) -> f64 {
     (1..N).rev().fold(0.0, |acc, k| acc * th + k as f64 * p[k])
+}
+
+/// The Taylor coefficients `[x', x''/2, x'''/6]` in time units of the step polynomial `p(θ)`
+/// at `θ`, on a step of length `h`.
+fn taylor3<const N: usize>(p: &[f64; N], th: f64, h: f64) -> [f64; 3] {
+    // repeated synthetic division by (θ' − θ): q becomes the coefficients of p(θ + d) in d,
+    // of which the first four are needed
+    let mut q = *p;
+    for k in 0..N.min(4) {
+        for j in (k + 1..N).rev() {
+            q[j - 1] += th * q[j];
+        }
+    }
+    let c = |k: usize| if k < N { q[k] } else { 0.0 };
+    [c(1) / h, c(2) / (h * h), c(3) / (h * h * h)]
+}
+
+/// The time shift `d` that moves an upward crossing of the running mean to the final mean,
+/// `c₁ d + c₂ d² + c₃ d³ = δ` (the crossing's cubic Taylor model, `c` from [`taylor3`]), by
+/// Newton from the linear shift `δ / c₁`; `None` where the slope is not positive, the cubic
+/// is not increasing on the way or Newton does not converge (the crossing is then dropped).
+fn cubic_shift(c: [f64; 3], delta: f64) -> Option<f64> {
+    let [c1, c2, c3] = c;
+    if c1.is_nan() || c1 <= 0.0 {
+        return None;
+    }
+    let mut d = delta / c1;
+    for _ in 0..20 {
+        let f = d * (c1 + d * (c2 + d * c3)) - delta;
+        let fp = c1 + d * (2.0 * c2 + 3.0 * c3 * d);
+        if fp.is_nan() || fp <= 0.0 {
+            return None;
+        }
+        let step = f / fp;
+        d -= step;
+        if step.abs() <= 1e-14 * (d.abs() + delta.abs() / c1) {
+            return d.is_finite().then_some(d);
+        }
+    }
+    None
 }
 
 /// `∫_0^θ p`.
@@ -476,10 +517,10 @@ mod tests {
         // running mean −1/2; x = −1 + 2θ on [1, 2] meets it at θ = 1/4
         step(&mut acc, 1.0, 2.0, [-1.0, 2.0, 0.0]);
         assert_eq!(acc.crossings.len(), 1);
-        let (t, m, slope) = acc.crossings[0];
+        let (t, m, c) = acc.crossings[0];
         assert!((t - 1.25).abs() < 1e-13, "{t}");
         assert_eq!(m, -0.5);
-        assert!((slope - 2.0).abs() < 1e-12, "{slope}");
+        assert!((c[0] - 2.0).abs() < 1e-12 && c[1] == 0.0, "{c:?}");
     }
 
     /// A crossing dropped between kept ones (the running mean was still off there) must not
@@ -493,12 +534,13 @@ mod tests {
         (acc.x_max, acc.x_min, acc.integral, acc.elapsed) = (1.0, -1.0, 0.0, 10.0);
         // crossings every 1.0 from t = 1; the one at t = 2 was found against a running mean
         // of 0.5, more than a tenth of the amplitude from the final 0: dropped
+        let c = [1.0, 0.0, 0.0];
         acc.crossings = vec![
-            (1.0, 0.0, 1.0),
-            (2.0, 0.5, 1.0),
-            (3.0, 0.0, 1.0),
-            (4.0, 0.0, 1.0),
-            (5.0, 0.0, 1.0),
+            (1.0, 0.0, c),
+            (2.0, 0.5, c),
+            (3.0, 0.0, c),
+            (4.0, 0.0, c),
+            (5.0, 0.0, c),
         ];
         let period = acc
             .finish()
@@ -506,13 +548,64 @@ mod tests {
             .expect("three crossings after the dropped one");
         assert!((period - 1.0).abs() < 1e-15, "{period}");
         // a dropped last crossing leaves nothing after it: no period
-        acc.crossings.push((6.0, 0.5, 1.0));
+        acc.crossings.push((6.0, 0.5, c));
         assert_eq!(acc.finish().period, None);
         // with none dropped, all crossings count: (5 − 1)/4, the one at 2 kept (moved to 1.95)
         acc.crossings.pop();
         acc.crossings[1].1 = 0.05;
         let period = acc.finish().period.expect("five crossings");
         assert!((period - 1.0).abs() < 1e-15, "{period}");
+    }
+
+    /// The Taylor coefficients of a step polynomial against its derivatives in closed form:
+    /// p(θ) = 1 + 2θ − 3θ² + 4θ³ + 5θ⁴ on a step of h = 0.5, at θ = 0.3.
+    #[test]
+    fn taylor_coefficients_are_the_scaled_derivatives() {
+        let p = [1.0, 2.0, -3.0, 4.0, 5.0];
+        let (th, h): (f64, f64) = (0.3, 0.5);
+        let d1 = 2.0 - 6.0 * th + 12.0 * th * th + 20.0 * th.powi(3);
+        let d2 = -6.0 + 24.0 * th + 60.0 * th * th;
+        let d3 = 24.0 + 120.0 * th;
+        let c = taylor3(&p, th, h);
+        let want = [d1 / h, d2 / 2.0 / (h * h), d3 / 6.0 / h.powi(3)];
+        for (a, b) in c.iter().zip(want) {
+            assert!((a - b).abs() < 1e-12 * b.abs(), "{c:?} against {want:?}");
+        }
+        // a quadratic has no cubic term
+        assert_eq!(taylor3(&[0.0, 1.0, 1.0], 0.5, 1.0)[2], 0.0);
+    }
+
+    /// The shift solves the cubic model; a falling or flat crossing has none.
+    #[test]
+    fn the_cubic_shift_solves_the_taylor_model() {
+        let c = [0.8, -0.4, -0.15];
+        for delta in [-0.1, -0.01, 0.0, 0.02, 0.12] {
+            let d = cubic_shift(c, delta).expect("an increasing cubic near 0");
+            let f = d * (c[0] + d * (c[1] + d * c[2]));
+            assert!((f - delta).abs() < 1e-15, "{delta}: {d} gives {f}");
+        }
+        assert_eq!(cubic_shift([0.0, 1.0, 0.0], 0.1), None);
+        assert_eq!(cubic_shift([-1.0, 0.0, 0.0], 0.1), None);
+        // x rises from the crossing to a maximum below the level: no crossing of it
+        assert_eq!(cubic_shift([1.0, -1.0, 0.0], 0.3), None);
+    }
+
+    /// A crossing found against a running mean 0.08 below the final one, on x = sin(t − 1)
+    /// (amplitude 1): the cubic model moves it to asin(0.08) to 3e-8 (its error is d⁵/120),
+    /// where the linear step alone is 8.5e-5 short.
+    #[test]
+    fn a_crossing_is_moved_to_the_final_mean_along_its_cubic_model() {
+        let mut acc = accumulator();
+        (acc.x_max, acc.x_min, acc.integral, acc.elapsed) = (1.0, -1.0, 0.8, 10.0);
+        // Taylor coefficients of sin at its upward zero: 1, 0, −1/6
+        let c = [1.0, 0.0, -1.0 / 6.0];
+        let two_pi = 2.0 * std::f64::consts::PI;
+        // the second crossing was found against the final mean itself
+        acc.crossings = vec![(1.0, 0.0, c), (1.0 + two_pi + 0.08f64.asin(), 0.08, c)];
+        let period = acc.finish().period.expect("two crossings");
+        assert!((period - two_pi).abs() < 1e-7, "{period}");
+        let linear = two_pi + 0.08f64.asin() - 0.08;
+        assert!((linear - two_pi).abs() > 8e-5);
     }
 
     #[test]
@@ -530,10 +623,11 @@ mod tests {
         // was last seen below the old mean and starts this step above the new one
         step(&mut acc, 2.0, 3.0, [-0.1, 0.1, 0.0]);
         assert_eq!(acc.crossings.len(), 1);
-        let (t, m_then, slope) = acc.crossings[0];
+        let (t, m_then, c) = acc.crossings[0];
         assert_eq!(t, 2.0);
         assert!((m_then - m).abs() < 1e-14);
-        assert!((slope - 0.1).abs() < 1e-14, "{slope}");
+        assert!((c[0] - 0.1).abs() < 1e-14, "{c:?}");
+        assert_eq!((c[1], c[2]), (0.0, 0.0));
         // no second crossing while x stays above
         step(&mut acc, 3.0, 4.0, [0.0, 0.1, 0.0]);
         assert_eq!(acc.crossings.len(), 1);
