@@ -67,6 +67,18 @@ fn bad_configs_exit_2_naming_the_line() {
             "0 (no delay) or in [1e-12, 1e12]",
         ),
         (
+            "kind = \"eigen\"\n[grid]\nt1 = { linspace = [0, 1.5e-12, 3] }\n",
+            3,
+            "grid.t1",
+            "value 0.00000000000075 (value 2 of the linspace) is out of range: `t1` must be 0 (no delay) or in [1e-12, 1e12]",
+        ),
+        (
+            "kind = \"eigen\"\n[grid]\nt1 = { linspace = [2.5e-12, 0, 4] }\n",
+            3,
+            "grid.t1",
+            "(value 3 of the linspace) is out of range",
+        ),
+        (
             "kind = \"eigen\"\n[params]\nt1 = nan\n",
             3,
             "params.t1",
@@ -161,6 +173,12 @@ fn bad_configs_exit_2_naming_the_line() {
             4,
             "critical_velocity.vb_max",
             "must be > vb_min",
+        ),
+        (
+            "kind = \"critical_velocity\"\n[critical_velocity]\nvb_max = 2e12\n",
+            3,
+            "critical_velocity.vb_max",
+            "2000000000000 is not allowed: must be > vb_min and in [1e-12, 1e12]",
         ),
         (
             "kind = \"hopf_curve\"\n[grid]\nt1 = [1, 2]\n",

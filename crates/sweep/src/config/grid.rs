@@ -171,7 +171,23 @@ impl Ctx<'_> {
                 };
                 let (a, b) = (in_range(a)?, in_range(b)?);
                 if key == "linspace" {
-                    Values::Linspace { a, b, n }
+                    let values = Values::Linspace { a, b, n };
+                    // The allowed set of `t1`, {0} ∪ [1e-12, 1e12], is not an interval: a
+                    // linspace from 0 has its value next to 0 checked too (the others lie
+                    // between it and the far end).
+                    for i in [1, n.saturating_sub(2)] {
+                        if i > 0 && i + 1 < n {
+                            let x = values.get(i);
+                            if let Err(allowed) = param_check(name, x) {
+                                return Err(self.err(
+                                    span,
+                                    path,
+                                    format!("value {x} (value {} of the linspace) is out of range: `{name}` must be {allowed}", i + 1),
+                                ));
+                            }
+                        }
+                    }
+                    values
                 } else {
                     if a <= 0.0 || b <= 0.0 {
                         return Err(self.err(span, path, "`logspace` = [a, b, n]: a and b are the first and last VALUES (not exponents) and must be > 0"));

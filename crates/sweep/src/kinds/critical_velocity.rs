@@ -101,7 +101,7 @@ impl Settings {
                 "tol" => r.tol,
                 _ => &None,
             };
-            let message = if name == "vb_max" && value.is_finite() {
+            let message = if name == "vb_max" && value.is_finite() && value <= s.vb_min {
                 format!("vb_max = {value} must be > vb_min = {}", s.vb_min)
             } else {
                 format!("{value} is not allowed: must be {allowed}")
