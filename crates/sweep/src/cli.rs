@@ -100,7 +100,8 @@ pub enum Command {
         #[arg(long, value_name = "FILE")]
         out: Option<PathBuf>,
         /// A second dataset: an `eigen` grid for hopf_curve (shades the stable region), a
-        /// `critical_velocity` dataset for continuation (marks the Hopf points).
+        /// `critical_velocity` or `criticality` dataset for continuation (marks the Hopf
+        /// points), a `continuation` dataset for periodic_orbit (the simulated amplitudes).
         #[arg(long, value_name = "DIR2")]
         with: Option<PathBuf>,
     },
