@@ -53,6 +53,9 @@ impl Default for Settings {
     }
 }
 
+/// From this `t1_max` on, a job counts as heavy (about 20 ms at the paper's parameters).
+const T1_MAX_HEAVY: f64 = 10.0;
+
 /// From this `t1_max` on, `stickslip plan` says what a job will cost.
 const T1_MAX_COSTLY: f64 = 20.0;
 
@@ -196,6 +199,13 @@ impl Kind for Settings {
         t1_max_cost_note(self.t1_max).into_iter().collect()
     }
 
+    /// From `t1_max` = 10 on a job takes tens of milliseconds to minutes: the writer then
+    /// runs none itself, so a stop is answered within the grace period (a writer inside a
+    /// minutes-long job could not answer it).
+    fn heavy(&self) -> bool {
+        self.t1_max >= T1_MAX_HEAVY
+    }
+
     const FIGURE: Option<FigureFn> = Some(crate::plot::hopf_curve::figure);
 
     fn describe(&self) -> Vec<(String, String)> {
@@ -212,6 +222,18 @@ impl Kind for Settings {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn long_t1_max_makes_a_heavy_job() {
+        let with = |t1_max| Settings {
+            t1_max,
+            ..Settings::default()
+        };
+        assert!(!with(3.0).heavy());
+        assert!(!with(9.9).heavy());
+        assert!(with(10.0).heavy());
+        assert!(with(60.0).heavy());
+    }
 
     #[test]
     fn long_t1_max_gets_a_cost_note_that_grows_like_its_fourth_power() {
