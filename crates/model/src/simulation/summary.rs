@@ -17,10 +17,10 @@ use integrator::root::itp;
 /// `period`: upward crossings of `x` through its window mean `m` are detected on line against
 /// the running mean `m(t)` of `x` over `[a, t]` and moved to the final mean along the cubic
 /// Taylor model of the dense output there, `t_c += d` with `x'd + x''d²/2 + x'''d³/6 =
-/// m − m(t_c)` (Newton from the linear shift; the linear shift itself where that fails; on a
-/// settled cycle whose first counted crossing lay 0.19 time units from the final mean's, the
-/// period was 2e-3 off with the linear shift, 7e-5 with the cubic). A crossing where the running mean was still far from
-/// the final one, `|m − m(t_c)| > amplitude / 10` (at the start of the window the running mean
+/// m − m(t_c)` (Newton from the linear shift; the linear shift itself where that fails, none
+/// where the slope is not positive; on a settled cycle whose first counted crossing lay 0.19
+/// time units from the final mean's, the period was 2e-3 off with the linear shift, 7e-5 with
+/// the cubic). A crossing where the running mean was still far from the final one, `|m − m(t_c)| > amplitude / 10` (at the start of the window the running mean
 /// follows `x` itself), is not a crossing of `m` and is dropped, as is one whose corrected time
 /// leaves the window (with a small slope there the Newton step would throw it anywhere); the
 /// period is (last − first)/(n − 1) over the n ≥ 2 crossings after the last dropped one (so
@@ -299,9 +299,11 @@ impl Accumulator {
             .crossings
             .iter()
             .map(|&(tc, m, c)| {
-                // the cubic model's shift, else (its Newton failed) the linear one
-                let shift = cubic_shift(c, mean - m).or((c[0] > 0.0).then(|| (mean - m) / c[0]));
-                let t = tc + shift?;
+                // the cubic model's shift, else (its Newton failed) the linear one, else none
+                let shift = cubic_shift(c, mean - m)
+                    .or((c[0] > 0.0).then(|| (mean - m) / c[0]))
+                    .unwrap_or(0.0);
+                let t = tc + shift;
                 ((mean - m).abs() <= 0.1 * amplitude && (self.a..=self.b).contains(&t)).then_some(t)
             })
             .collect();
@@ -377,7 +379,7 @@ fn taylor3<const N: usize>(p: &[f64; N], th: f64, h: f64) -> [f64; 3] {
 /// The time shift `d` that moves an upward crossing of the running mean to the final mean,
 /// `c₁ d + c₂ d² + c₃ d³ = δ` (the crossing's cubic Taylor model, `c` from [`taylor3`]), by
 /// Newton from the linear shift `δ / c₁`; `None` where the slope is not positive, the cubic
-/// is not increasing on the way or Newton does not converge (the crossing is then dropped).
+/// is not increasing on the way or Newton does not converge.
 fn cubic_shift(c: [f64; 3], delta: f64) -> Option<f64> {
     let [c1, c2, c3] = c;
     if c1.is_nan() || c1 <= 0.0 {
