@@ -351,6 +351,28 @@ fn timeseries_rows_are_on_the_output_grid() {
         .equilibrium()
         .x;
     assert!((sim.timeseries[0][1] - (xs + 0.01)).abs() < 1e-15);
+    // a last sample whose k·dt rounds past t_end (3 · 0.1 = 0.30000000000000004) is kept, at
+    // t_end; one a whole interval past it is not
+    for (t_end, dt, n) in [
+        (0.3, 0.1, 4),
+        (0.7, 0.1, 8),
+        (60.0, 0.25, 241),
+        (0.35, 0.1, 4),
+    ] {
+        let opts = SimulationOptions {
+            t_end,
+            settle: 0.0,
+            output_interval: Some(dt),
+            ..SimulationOptions::default()
+        };
+        let sim = simulate(&Params::paper(), &[], &opts);
+        assert_eq!(sim.timeseries.len(), n, "t_end {t_end}, interval {dt}");
+        let last = sim.timeseries[n - 1][0];
+        assert!(
+            last <= t_end && (last - (n - 1) as f64 * dt).abs() < 1e-15,
+            "{last}"
+        );
+    }
 }
 
 /// Work of the Fig. 6 run at the default tolerances (Auto, Auto8 and the default method) and

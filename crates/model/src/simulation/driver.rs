@@ -182,7 +182,12 @@ pub fn simulate(p: &Params, schedule: &[ScheduleChange], opts: &SimulationOption
             }
             if let Some(dt) = opts.output_interval {
                 loop {
-                    let s = next_sample as f64 * dt;
+                    let mut s = next_sample as f64 * dt;
+                    // k·dt that rounds past t_end by a few ulps is the sample at t_end
+                    // (3 · 0.1 > 0.3)
+                    if s > opts.t_end && s - opts.t_end <= 8.0 * f64::EPSILON * opts.t_end {
+                        s = opts.t_end;
+                    }
                     if s > step.t || s > opts.t_end {
                         break;
                     }
