@@ -17,8 +17,11 @@
 //! uniformly in ω; where two neighbours are further apart than `2/samples` of the plotted box
 //! (`hypot(Δt1/t1_max, Δkc1/kc1_max)`: near a pole `t1` and `kc1` move fast in ω), midpoints
 //! are inserted, at most `3 × samples` per piece. Each point carries its `piece` index, so a
-//! plot can draw each piece as one line without joining pieces across a gap.
-//! Pieces narrower than the scan spacing can be missed.
+//! plot can draw each piece as one line without joining pieces across a gap, and pieces on
+//! the two sides of the pole are never joined. Where the uncontrolled system has a root close
+//! to the imaginary axis, `kc1` dips towards 0 over a band of ω narrower than the scan; the
+//! scan is refined there ([`dip_frequencies`]). Other pieces narrower than the scan spacing
+//! can be missed.
 
 use super::*;
 
@@ -87,13 +90,27 @@ pub fn hopf_curves(p: &Params, opts: &HopfCurveOptions) -> Result<Vec<HopfCurveP
     let lin = Linearization::new(p)?;
     let c = lin.coefficients();
     let omega_hi = omega_upper_bound(c.a0, c.alpha1, c.alpha2, c.b0 * opts.kc1_max);
+    // a piece never runs across the pole of the gain, where kc1 passes ±∞ outside the box:
+    // scan points on its two sides are never joined, however few lie in between
+    let below_pole = {
+        let omega_pole = pole_frequency(c.a0, c.alpha1, c.alpha2);
+        move |w: f64| w < omega_pole
+    };
     let two_pi = 2.0 * std::f64::consts::PI;
     let max_branch = (omega_hi * opts.t1_max / two_pi).floor() as u32;
     let scan = 50 * opts.samples;
     let omega_lo = 1e-6 * omega_hi;
-    let grid: Vec<f64> = (0..=scan)
+    let mut grid: Vec<f64> = (0..=scan)
         .map(|i| omega_lo + (omega_hi - omega_lo) * i as f64 / scan as f64)
         .collect();
+    let spacing = (omega_hi - omega_lo) / scan as f64;
+    grid.extend(
+        dip_frequencies(c.a0, c.alpha1, c.alpha2, spacing)
+            .into_iter()
+            .filter(|w| (omega_lo..=omega_hi).contains(w)),
+    );
+    grid.sort_by(f64::total_cmp);
+    grid.dedup();
     let keep = |omega: f64, n: u32| -> Option<(f64, f64, f64)> {
         let h = hopf_point(&c, omega)?;
         let t1 = h.delay(n);
@@ -111,11 +128,12 @@ pub fn hopf_curves(p: &Params, opts: &HopfCurveOptions) -> Result<Vec<HopfCurveP
         for (i, &w) in grid.iter().enumerate() {
             match keep(w, n) {
                 Some((_, _, theta)) => {
-                    let wrap = (theta - last_theta).abs() > std::f64::consts::PI;
+                    let wrap = (theta - last_theta).abs() > std::f64::consts::PI
+                        || (i > 0 && below_pole(grid[i - 1]) != below_pole(w));
                     run = match run {
                         Some((a, b)) if b + 1 == i && !wrap => Some((a, i)),
                         Some(r) => {
-                            pieces.push(refine_piece(&grid, r, &keep, n));
+                            pieces.push(refine_piece(&grid, r, &keep, n, &below_pole));
                             Some((i, i))
                         }
                         None => Some((i, i)),
@@ -124,14 +142,14 @@ pub fn hopf_curves(p: &Params, opts: &HopfCurveOptions) -> Result<Vec<HopfCurveP
                 }
                 None => {
                     if let Some(r) = run.take() {
-                        pieces.push(refine_piece(&grid, r, &keep, n));
+                        pieces.push(refine_piece(&grid, r, &keep, n, &below_pole));
                     }
                     last_theta = f64::NAN;
                 }
             }
         }
         if let Some(r) = run.take() {
-            pieces.push(refine_piece(&grid, r, &keep, n));
+            pieces.push(refine_piece(&grid, r, &keep, n, &below_pole));
         }
         for (piece, (wa, wb)) in pieces.into_iter().enumerate() {
             for w in piece_samples(wa, wb, n, &keep, opts) {
@@ -207,10 +225,68 @@ where
     ws.into_iter().map(|(w, _)| w).collect()
 }
 
+/// Frequencies added to the scan around a narrow dip of `|p(iω)|² = P² + Q²` (the uncontrolled
+/// characteristic polynomial on the imaginary axis), where `kc1 ∝ P² + Q²` comes close to 0
+/// and `θ0` turns by about π: an uncontrolled root close to the axis, whose curve pieces
+/// (small gains, all delays) can be narrower than the scan. `g(x) = P² + Q²` is a cubic in
+/// `x = ω²` with `g' = 3x² + (2α2² − 4α1) x + α1² − 2 a0 α2`; at its local minimum `x_m`
+/// the dip's half-width in ω is `Δω = √(2 g(x_m)/g''(x_m)) / (2 ω_m)`. Where `Δω` is below
+/// ten scan spacings, points `ω_m ± Δω 10^(j/20)` from `Δω/100` out to twenty spacings
+/// resolve it.
+fn dip_frequencies(a0: f64, alpha1: f64, alpha2: f64, spacing: f64) -> Vec<f64> {
+    let (qa, qb, qc) = (
+        3.0,
+        2.0 * alpha2 * alpha2 - 4.0 * alpha1,
+        alpha1 * alpha1 - 2.0 * a0 * alpha2,
+    );
+    let disc = qb * qb - 4.0 * qa * qc;
+    if disc.is_nan() || disc <= 0.0 {
+        return Vec::new();
+    }
+    // the larger root of g' (g' > 0 beyond it: the local minimum), without cancellation
+    let x_m = if qb < 0.0 {
+        (-qb + disc.sqrt()) / (2.0 * qa)
+    } else {
+        2.0 * qc / (-qb - disc.sqrt())
+    };
+    if x_m.is_nan() || x_m <= 0.0 {
+        return Vec::new();
+    }
+    let g = (a0 - alpha2 * x_m).powi(2) + x_m * (x_m - alpha1).powi(2);
+    let g2 = 6.0 * x_m + 2.0 * alpha2 * alpha2 - 4.0 * alpha1;
+    let w_m = x_m.sqrt();
+    let dw = (2.0 * g.max(0.0) / g2).sqrt() / (2.0 * w_m);
+    if dw.is_nan() || dw >= 10.0 * spacing {
+        return Vec::new();
+    }
+    let dw = dw.max(1e-12 * w_m);
+    let mut out = vec![w_m];
+    for j in -40..=200 {
+        let o = dw * 10f64.powf(j as f64 / 20.0);
+        if o > 20.0 * spacing {
+            break;
+        }
+        out.push(w_m - o);
+        out.push(w_m + o);
+    }
+    out
+}
+
+/// `x_p` of the module docs, the one positive root of the gain's denominator.
+fn pole_x(a0: f64, alpha1: f64, alpha2: f64) -> f64 {
+    let b = alpha1 - a0 * alpha2;
+    0.5 * (b + (b * b + 4.0 * a0 * a0).sqrt())
+}
+
+/// `√x_p`: the frequency where the Hopf curves run off to `kc1 → ±∞`.
+fn pole_frequency(a0: f64, alpha1: f64, alpha2: f64) -> f64 {
+    pole_x(a0, alpha1, alpha2).sqrt()
+}
+
 /// `ω_hi` of the module docs: no Hopf point with `|b0 kc1| ≤ k_max` has `ω > ω_hi`.
 fn omega_upper_bound(a0: f64, alpha1: f64, alpha2: f64, k_max: f64) -> f64 {
     let b = alpha1 - a0 * alpha2;
-    let x_pole = 0.5 * (b + (b * b + 4.0 * a0 * a0).sqrt());
+    let x_pole = pole_x(a0, alpha1, alpha2);
     let s = alpha1 + k_max;
     let x_star = s
         + (s * s - alpha1 * alpha1 + 2.0 * k_max * b.abs())
@@ -220,17 +296,30 @@ fn omega_upper_bound(a0: f64, alpha1: f64, alpha2: f64, k_max: f64) -> f64 {
 }
 
 /// Extend a run of kept scan points `[a, b]` to the exact ends of its piece by bisection
-/// against the neighbouring rejected scan points.
-fn refine_piece<K>(grid: &[f64], (a, b): (usize, usize), keep: &K, n: u32) -> (f64, f64)
+/// against the neighbouring scan points that end it (rejected, past a phase wrap, or on the
+/// other side of the pole).
+fn refine_piece<K, S>(
+    grid: &[f64],
+    (a, b): (usize, usize),
+    keep: &K,
+    n: u32,
+    below_pole: &S,
+) -> (f64, f64)
 where
     K: Fn(f64, u32) -> Option<(f64, f64, f64)>,
+    S: Fn(f64) -> bool,
 {
     let bisect = |mut inside: f64, mut outside: f64| {
         let theta_in = keep(inside, n).map_or(f64::NAN, |k| k.2);
+        let side = below_pole(inside);
         for _ in 0..60 {
             let mid = 0.5 * (inside + outside);
             match keep(mid, n) {
-                Some((_, _, th)) if (th - theta_in).abs() <= std::f64::consts::PI => inside = mid,
+                Some((_, _, th))
+                    if (th - theta_in).abs() <= std::f64::consts::PI && below_pole(mid) == side =>
+                {
+                    inside = mid
+                }
                 _ => outside = mid,
             }
         }

@@ -353,6 +353,91 @@ mod tests {
         assert!(pieces >= 1, "expected more than one piece");
     }
 
+    /// A coarse scan (samples = 50) of a random point of the sweep box whose curve runs close
+    /// to the pole of the gain at the box's edge: the scan points on the pole's two sides
+    /// must not be joined into one piece (they were, from ω 0.986 and kc1 = −2.43 to ω 1.107
+    /// and kc1 = +1.45, and the piece's run out to kc1 = −30 at t1 = 0.0375 was lost).
+    #[test]
+    fn hopf_curve_pieces_do_not_cross_the_pole() {
+        let p = Params {
+            vb: 0.5800773029558888,
+            n0: 1.510217867962418,
+            xi: 0.05772064319559319,
+            sigma0: 14813.158741025447,
+            sigma1: 25.744441013568515,
+            sigma2: 0.0,
+            mu_s: 0.35177846862012496,
+            mu_k: 0.10259660176518033,
+            vs: 0.13337762408367396,
+            ..Params::paper()
+        };
+        let opts = HopfCurveOptions {
+            t1_max: 4.0,
+            kc1_max: 30.0,
+            samples: 50,
+            ..HopfCurveOptions::default()
+        };
+        let pts = hopf_curves(&p, &opts).unwrap();
+        for w in pts.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            if (a.branch, a.piece) == (b.branch, b.piece) {
+                assert!(a.kc1 * b.kc1 >= 0.0, "{a:?} {b:?}");
+            }
+        }
+        // the first piece of branch 0 reaches kc1 = −30 (at t1 ≈ 0.0375)
+        let reach = pts
+            .iter()
+            .filter(|q| q.branch == 0 && q.kc1 < 0.0)
+            .map(|q| q.kc1)
+            .fold(0.0, f64::min);
+        assert!((reach + 30.0).abs() < 1e-6, "{reach}");
+    }
+
+    /// Nearly critical uncontrolled systems: the curve pieces at small gains lie in a band of ω
+    /// narrower than the scan (random point of the sweep box: ω ∈ [1.005657, 1.006387], kc1
+    /// from 0.18 down to 0.0055, on the stability boundary; the paper's parameters at
+    /// vb = 0.2106, 3e-5 above the upper critical velocity: the whole negative-gain piece).
+    /// Both were missed at samples = 200 (and 1000) and found at 5000.
+    #[test]
+    fn hopf_curve_pieces_near_a_nearly_critical_root_are_found() {
+        let near = Params {
+            vb: 0.40136407761106524,
+            n0: 1.048945522016606,
+            xi: 0.13780076486562112,
+            sigma0: 872.496910346526,
+            sigma1: 25.803429277393935,
+            sigma2: 0.10217777689330661,
+            mu_s: 0.4582883582299791,
+            mu_k: 0.10101585774825186,
+            vs: 0.25395188087326487,
+            ..Params::paper()
+        };
+        let opts = HopfCurveOptions {
+            t1_max: 2.0,
+            kc1_max: 20.0,
+            samples: 200,
+            ..HopfCurveOptions::default()
+        };
+        let pts = hopf_curves(&near, &opts).unwrap();
+        let band: Vec<_> = pts
+            .iter()
+            .filter(|q| (1.0056..=1.0064).contains(&q.omega) && q.branch == 0)
+            .collect();
+        assert!(band.len() >= 10, "{} points in the band", band.len());
+        assert!(band.iter().any(|q| q.kc1 < 0.01 && q.on_boundary));
+        let paper = Params {
+            vb: 0.2106,
+            ..Params::paper()
+        };
+        let opts = HopfCurveOptions {
+            t1_max: 3.0,
+            ..opts
+        };
+        let pts = hopf_curves(&paper, &opts).unwrap();
+        let most_negative = pts.iter().map(|q| q.kc1).fold(0.0, f64::min);
+        assert!((most_negative + 20.0).abs() < 1e-6, "{most_negative}");
+    }
+
     /// Every piece of every Hopf curve ends on the box (`|kc1| = kc1_max`, `t1 = t1_max`) or
     /// where the curve itself ends inside it (`kc1` passing 0, `t1` reaching 0): at its first
     /// and at its last point. On the first point below, a random point of the sweep box, a
