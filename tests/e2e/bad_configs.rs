@@ -193,6 +193,12 @@ fn bad_configs_exit_2_naming_the_line() {
             "< t_end",
         ),
         (
+            "kind = \"simulate\"\n[simulate]\nt_end = 10\noutput_interval = 100\n",
+            4,
+            "simulate.output_interval",
+            "100 is longer than the run: must be <= t_end = 10",
+        ),
+        (
             "kind = \"simulate\"\n[simulate]\nmethod = \"euler\"\n",
             3,
             "simulate.method",

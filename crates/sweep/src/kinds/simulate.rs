@@ -376,6 +376,15 @@ impl Settings {
                         format!("{h} gives more than 10^8 samples per job over t_end = {t_end}"),
                     ));
                 }
+                if h > t_end {
+                    return Err(cx.err(
+                        r.output_interval.as_ref().map_or(raw.span(), |s| s.span()),
+                        "simulate.output_interval",
+                        format!(
+                            "{h} is longer than the run: must be <= t_end = {t_end} (the series would hold the sample at 0 only)"
+                        ),
+                    ));
+                }
                 Some(h)
             }
         };
