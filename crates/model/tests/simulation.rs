@@ -373,6 +373,41 @@ fn timeseries_rows_are_on_the_output_grid() {
             "{last}"
         );
     }
+    // a schedule change at 0.7 with t1 = 0.1 puts a breakpoint at 0.7 + 0.1 =
+    // 0.7999999999999999, a few ulps below a stage end at 0.8 (the solver then ends the stage
+    // without another step): the sample at 0.8 is still written, at the end of the run and
+    // between two stages
+    let p = Params {
+        t1: 0.1,
+        ..Params::paper()
+    };
+    let change = |t: f64, value: f64| ScheduleChange {
+        t,
+        name: "kc1".into(),
+        value,
+    };
+    for (t_end, schedule) in [
+        (0.8, vec![change(0.7, 1.0)]),
+        (1.0, vec![change(0.7, 1.0), change(0.8, 2.0)]),
+    ] {
+        let opts = SimulationOptions {
+            t_end,
+            settle: 0.0,
+            output_interval: Some(0.1),
+            ..SimulationOptions::default()
+        };
+        let sim = simulate(&p, &schedule, &opts);
+        assert!(sim.status.is_ok(), "{}", sim.status);
+        let taus: Vec<f64> = sim.timeseries.iter().map(|r| r[0]).collect();
+        assert_eq!(
+            taus.len(),
+            (t_end * 10.0_f64).round() as usize + 1,
+            "{taus:?}"
+        );
+        for (k, t) in taus.iter().enumerate() {
+            assert!((t - 0.1 * k as f64).abs() < 1e-15, "{taus:?}");
+        }
+    }
 }
 
 /// Work of the Fig. 6 run at the default tolerances (Auto, Auto8 and the default method) and

@@ -188,12 +188,22 @@ pub fn simulate(p: &Params, schedule: &[ScheduleChange], opts: &SimulationOption
                     if s > opts.t_end && s - opts.t_end <= 8.0 * f64::EPSILON * opts.t_end {
                         s = opts.t_end;
                     }
-                    if s > step.t || s > opts.t_end {
+                    // the solver ends a stage without another step when its last step stops a
+                    // few ulps short of it (a breakpoint just below): that step carries the
+                    // sample at the stage end
+                    let reach = step.t + 16.0 * f64::EPSILON * step.t.abs().max(1.0);
+                    if s > reach || s > opts.t_end {
                         break;
                     }
                     if s >= step.t_prev || next_sample == 0 {
                         let s = s.max(step.t_prev);
-                        timeseries.push([s, step.value(s, 0), step.value(s, 1), step.value(s, 2)]);
+                        let at = s.min(step.t);
+                        timeseries.push([
+                            s,
+                            step.value(at, 0),
+                            step.value(at, 1),
+                            step.value(at, 2),
+                        ]);
                     }
                     next_sample += 1;
                 }
