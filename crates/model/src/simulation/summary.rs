@@ -22,7 +22,8 @@ use integrator::root::itp;
 /// time units from the final mean's, the period was 2e-3 off with the linear shift, 7e-5 with
 /// the cubic). A crossing where the running mean was still far from the final one, `|m − m(t_c)| > amplitude / 10` (at the start of the window the running mean
 /// follows `x` itself), is not a crossing of `m` and is dropped, as is one whose corrected time
-/// leaves the window (with a small slope there the Newton step would throw it anywhere); the
+/// leaves the window (with a small slope there the Newton step would throw it anywhere; the
+/// last crossings moved past the window's end are just not counted); the
 /// period is (last − first)/(n − 1) over the n ≥ 2 crossings after the last dropped one (so
 /// that no interval is missing from the count), `None` with fewer or when the amplitude is
 /// below `1e-6 max(1, |x_s|)`.
@@ -294,8 +295,9 @@ impl Accumulator {
         } else {
             f64::NAN
         };
-        // each crossing moved to the final mean, or None where it is dropped
-        let corrected: Vec<Option<f64>> = self
+        // each crossing moved to the final mean (None where it is dropped), and whether it
+        // was moved past the window's end
+        let mut corrected: Vec<(Option<f64>, bool)> = self
             .crossings
             .iter()
             .map(|&(tc, m, c)| {
@@ -304,9 +306,16 @@ impl Accumulator {
                     .or((c[0] > 0.0).then(|| (mean - m) / c[0]))
                     .unwrap_or(0.0);
                 let t = tc + shift;
-                ((mean - m).abs() <= 0.1 * amplitude && (self.a..=self.b).contains(&t)).then_some(t)
+                let kept = (mean - m).abs() <= 0.1 * amplitude && (self.a..=self.b).contains(&t);
+                (kept.then_some(t), t > self.b)
             })
             .collect();
+        // the last crossings, moved past the window's end, are not counted: they leave no
+        // interval out (one moved past it between kept ones would, and breaks the run)
+        while corrected.last().is_some_and(|&(_, past_end)| past_end) {
+            corrected.pop();
+        }
+        let corrected: Vec<Option<f64>> = corrected.into_iter().map(|(t, _)| t).collect();
         // the period from the unbroken run of crossings after the last dropped one: a
         // crossing dropped between kept ones would make (last − first)/(n − 1) count one
         // interval too few
@@ -379,7 +388,7 @@ fn taylor3<const N: usize>(p: &[f64; N], th: f64, h: f64) -> [f64; 3] {
 /// The time shift `d` that moves an upward crossing of the running mean to the final mean,
 /// `c₁ d + c₂ d² + c₃ d³ = δ` (the crossing's cubic Taylor model, `c` from [`taylor3`]), by
 /// Newton from the linear shift `δ / c₁`; `None` where the slope is not positive, the cubic
-/// is not increasing on the way or Newton does not converge.
+/// is not increasing at a Newton iterate or Newton does not converge.
 fn cubic_shift(c: [f64; 3], delta: f64) -> Option<f64> {
     let [c1, c2, c3] = c;
     if c1.is_nan() || c1 <= 0.0 {
@@ -557,6 +566,18 @@ mod tests {
         acc.crossings[1].1 = 0.05;
         let period = acc.finish().period.expect("five crossings");
         assert!((period - 1.0).abs() < 1e-15, "{period}");
+        // a last crossing moved past the window's end (t = 10) is not counted, and leaves the
+        // run before it whole; one moved past it between kept ones breaks the run
+        acc.crossings.push((9.98, -0.05, c));
+        let period = acc
+            .finish()
+            .period
+            .expect("the last one past the end is left out");
+        assert!((period - 1.0).abs() < 1e-15, "{period}");
+        acc.crossings.insert(3, (3.5, -0.08, [0.01, 0.0, 0.0]));
+        let period = acc.finish().period.expect("two crossings after the break");
+        assert!((period - 1.0).abs() < 1e-15, "{period}");
+        assert_eq!(acc.crossings.len(), 7);
     }
 
     /// The Taylor coefficients of a step polynomial against its derivatives in closed form:
