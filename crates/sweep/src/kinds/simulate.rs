@@ -518,7 +518,8 @@ impl Kind for Settings {
     fn plan_notes(&self, jobs: u64) -> Vec<String> {
         match self.output_interval {
             Some(h) => {
-                let per = (self.t_end / h).floor() as u64 + 1;
+                // the sample at t_end counts where k·h rounds a few ulps past it
+                let per = (self.t_end / h * (1.0 + 8.0 * f64::EPSILON)).floor() as u64 + 1;
                 vec![format!(
                     "time series: ~{per} samples per job, ~{} in all",
                     per * jobs
