@@ -231,8 +231,8 @@ where
 /// (small gains, all delays) can be narrower than the scan. `g(x) = P² + Q²` is a cubic in
 /// `x = ω²` with `g' = 3x² + (2α2² − 4α1) x + α1² − 2 a0 α2`; at its local minimum `x_m`
 /// the dip's half-width in ω is `Δω = √(2 g(x_m)/g''(x_m)) / (2 ω_m)`. Where `Δω` is below
-/// ten scan spacings, points `ω_m ± Δω 10^(j/20)` from `Δω/100` out to twenty spacings
-/// resolve it.
+/// ten scan spacings, points `ω_m ± Δω 10^(j/20)` from `Δω/100` out to twenty spacings (or
+/// at most `10¹⁰ Δω`) resolve it.
 fn dip_frequencies(a0: f64, alpha1: f64, alpha2: f64, spacing: f64) -> Vec<f64> {
     let (qa, qb, qc) = (
         3.0,

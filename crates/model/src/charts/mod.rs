@@ -346,11 +346,20 @@ mod tests {
                 assert!(b.omega > a.omega, "{a:?} {b:?}: not in ω order");
                 let gap = ((a.t1 - b.t1) / opts.t1_max).hypot((a.kc1 - b.kc1) / opts.kc1_max);
                 assert!(gap <= max_gap, "vb {vb}: gap {gap} between {a:?} and {b:?}");
-                // kc1 keeps its sign on a piece (a piece ends where kc1 passes 0 or ±∞)
+            }
+            pieces_keep_the_sign_of_kc1(&pts);
+        }
+        assert!(pieces >= 1, "expected more than one piece");
+    }
+
+    /// kc1 keeps its sign on a piece: a piece ends where kc1 passes 0 or ±∞.
+    fn pieces_keep_the_sign_of_kc1(pts: &[HopfCurvePoint]) {
+        for w in pts.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            if (a.branch, a.piece) == (b.branch, b.piece) {
                 assert!(a.kc1 * b.kc1 >= 0.0, "{a:?} {b:?}");
             }
         }
-        assert!(pieces >= 1, "expected more than one piece");
     }
 
     /// A coarse scan (samples = 50) of a random point of the sweep box whose curve runs close
@@ -378,12 +387,7 @@ mod tests {
             ..HopfCurveOptions::default()
         };
         let pts = hopf_curves(&p, &opts).unwrap();
-        for w in pts.windows(2) {
-            let (a, b) = (&w[0], &w[1]);
-            if (a.branch, a.piece) == (b.branch, b.piece) {
-                assert!(a.kc1 * b.kc1 >= 0.0, "{a:?} {b:?}");
-            }
-        }
+        pieces_keep_the_sign_of_kc1(&pts);
         // the first piece of branch 0 reaches kc1 = −30 (at t1 ≈ 0.0375)
         let reach = pts
             .iter()

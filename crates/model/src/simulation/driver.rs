@@ -182,21 +182,17 @@ pub fn simulate(p: &Params, schedule: &[ScheduleChange], opts: &SimulationOption
             }
             if let Some(dt) = opts.output_interval {
                 loop {
-                    let mut s = next_sample as f64 * dt;
-                    // k·dt that rounds past t_end by a few ulps is the sample at t_end
-                    // (3 · 0.1 > 0.3)
-                    if s > opts.t_end && s - opts.t_end <= 8.0 * f64::EPSILON * opts.t_end {
-                        s = opts.t_end;
-                    }
-                    // the solver ends a stage without another step when its last step stops a
-                    // few ulps short of it (a breakpoint just below): that step carries the
-                    // sample at the stage end
-                    let reach = step.t + 16.0 * f64::EPSILON * step.t.abs().max(1.0);
-                    if s > reach || s > opts.t_end {
+                    let s = next_sample as f64 * dt;
+                    // a sample a few ulps past the step's end belongs to it: k·dt rounding
+                    // past t_end (3 · 0.1 > 0.3), or a stage the solver ended without another
+                    // step because its last one stopped a few ulps short (a breakpoint just
+                    // below); it is written at its time (at most t_end), evaluated at the end
+                    let slack = 16.0 * f64::EPSILON * step.t.abs().max(1.0);
+                    if s > step.t + slack || s > opts.t_end + slack {
                         break;
                     }
                     if s >= step.t_prev || next_sample == 0 {
-                        let s = s.max(step.t_prev);
+                        let s = s.max(step.t_prev).min(opts.t_end);
                         let at = s.min(step.t);
                         timeseries.push([
                             s,

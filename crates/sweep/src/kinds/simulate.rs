@@ -519,7 +519,7 @@ impl Kind for Settings {
         match self.output_interval {
             Some(h) => {
                 // the sample at t_end counts where k·h rounds a few ulps past it
-                let per = (self.t_end / h * (1.0 + 8.0 * f64::EPSILON)).floor() as u64 + 1;
+                let per = (self.t_end / h * (1.0 + 16.0 * f64::EPSILON)).floor() as u64 + 1;
                 vec![format!(
                     "time series: ~{per} samples per job, ~{} in all",
                     per * jobs
