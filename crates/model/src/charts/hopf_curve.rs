@@ -4,11 +4,11 @@
 //! `Q = ω(x − α1)`, `B = α1 − a0 α2`, the gain is `K = b0 kc1 = (P² + Q²)/(2(x² − Bx − a0²))`.
 //! Its denominator has exactly one positive root `x_p = (B + √(B² + 4a0²))/2` (the product of
 //! the roots is `−a0² < 0`): that is the pole of the gain formula, where the curves run off to
-//! `kc1 → ±∞`; below it `K < 0`, above it `K > 0`. For `x > x_p`,
-//! `K ≥ Q²/(2(x² + |B| x)) = (x − α1)²/(2(x + |B|)) =: f(x)`, and `f` increases for
-//! `x > max(α1, 0)`, so `|kc1| ≤ kc1_max` forces `x ≤ x*`, the larger root of
-//! `(x − α1)² = 2 K_max (x + |B|)`, `K_max = b0 kc1_max`. Hence every curve point with
-//! `|kc1| ≤ kc1_max` has `ω ≤ ω_hi = √max(x_p, α1, x*)`. Branch `n` has `t1 ≥ 2πn/ω`, so it
+//! `kc1 → ±∞`; below it `K < 0`, above it `K > 0`. A point with `|kc1| ≤ kc1_max` has
+//! `P² + Q² ≤ 2 K_max |x² − Bx − a0²|`, `K_max = b0 kc1_max`: on either side of the pole a
+//! cubic inequality in `x` with leading coefficient 1, so `x` is at most the largest root
+//! `x*` of the two cubics. Hence every curve point with `|kc1| ≤ kc1_max` has
+//! `ω ≤ ω_hi = √x*` ([`omega_upper_bound`]). Branch `n` has `t1 ≥ 2πn/ω`, so it
 //! needs `ω ≥ 2πn / t1_max`, which bounds the number of branches. The interval
 //! `(0, ω_hi]` is scanned on a fine grid (`50 × samples` points) for the pieces of each branch
 //! with `0 < t1 ≤ t1_max` and `|kc1| ≤ kc1_max` (a piece ends at a pole, at `t1 = t1_max`, at
@@ -272,10 +272,17 @@ fn dip_frequencies(a0: f64, alpha1: f64, alpha2: f64, spacing: f64) -> Vec<f64> 
     out
 }
 
-/// `x_p` of the module docs, the one positive root of the gain's denominator.
+/// `x_p` of the module docs, the one positive root of the gain's denominator
+/// `x² − Bx − a0²`, written without cancellation: for `B < 0` (where `−B ≫ a0` at large σ0 or
+/// vb, and `(B + √(B² + 4a0²))/2` would lose every digit) as `2a0²/(√(B² + 4a0²) − B)`.
 fn pole_x(a0: f64, alpha1: f64, alpha2: f64) -> f64 {
     let b = alpha1 - a0 * alpha2;
-    0.5 * (b + (b * b + 4.0 * a0 * a0).sqrt())
+    let r = b.hypot(2.0 * a0);
+    if b > 0.0 {
+        0.5 * (b + r)
+    } else {
+        2.0 * a0 * a0 / (r - b)
+    }
 }
 
 /// `√x_p`: the frequency where the Hopf curves run off to `kc1 → ±∞`.
@@ -284,15 +291,78 @@ fn pole_frequency(a0: f64, alpha1: f64, alpha2: f64) -> f64 {
 }
 
 /// `ω_hi` of the module docs: no Hopf point with `|b0 kc1| ≤ k_max` has `ω > ω_hi`.
+///
+/// With `D(x) = x² − Bx − a0²` (negative below the pole `x_p`, positive above), a point with
+/// `|K| ≤ k_max` has `h(x) = P² + Q² ∓ 2 k_max D(x) ≤ 0` (− above the pole, + below), a cubic in
+/// `x` with leading coefficient 1 ([`cubic_reach`]): points above the pole lie at or below
+/// the largest root of the one, points below it at or below the largest root of the other.
+/// Both lie below the larger root of `(x − α1)² = 2 k_max (x + |B|)`, the bound from `Q²` alone
+/// with `|D|` bounded by `x² + |B| x`, and can be far below it: at σ0 vb ≫ 1 the dropped
+/// `P² ≈ α2² x²` is the larger term (at vb = 1e12 that bound is about 4e30 where the root is
+/// about 4), and with a pole at a huge frequency (σ1 or n0 = 1e12: ω_p ≈ 9e6) no gain in the
+/// box lies near it. The 1 % margin in ω covers the rounding of `h` near its roots.
 fn omega_upper_bound(a0: f64, alpha1: f64, alpha2: f64, k_max: f64) -> f64 {
     let b = alpha1 - a0 * alpha2;
     let x_pole = pole_x(a0, alpha1, alpha2);
-    let s = alpha1 + k_max;
-    let x_star = s
-        + (s * s - alpha1 * alpha1 + 2.0 * k_max * b.abs())
-            .max(0.0)
-            .sqrt();
-    (x_pole.max(alpha1).max(x_star).max(0.0)).sqrt() * 1.01 + 1e-12
+    // sign = −1: above the pole (K > 0); +1: below it (K < 0)
+    let reach = |sign: f64, floor: f64| {
+        let h = move |x: f64| {
+            (a0 - alpha2 * x).powi(2)
+                + x * (x - alpha1).powi(2)
+                + sign * 2.0 * k_max * (x * x - b * x - a0 * a0)
+        };
+        let c2 = alpha2 * alpha2 - 2.0 * alpha1 + sign * 2.0 * k_max;
+        let c1 = alpha1 * alpha1 - 2.0 * a0 * alpha2 - sign * 2.0 * k_max * b;
+        cubic_reach(h, c2, c1, floor)
+    };
+    let above = reach(-1.0, x_pole);
+    let below = reach(1.0, 0.0).map(|x| x.min(x_pole));
+    let x_max = above.into_iter().chain(below).fold(0.0, f64::max);
+    x_max.sqrt() * 1.01 + 1e-12
+}
+
+/// For the cubic `h(x) = x³ + c2 x² + c1 x + c0` (evaluated by `h`, accurately): a bound on
+/// every `x ≥ floor` with `h(x) ≤ 0`, or `None` if there is none. Beyond the larger root of
+/// `h' = 3x² + 2 c2 x + c1` the cubic increases, so its largest root is bracketed there and
+/// bisected; where `h` is non-negative at that critical point, which lies above `floor`, the
+/// critical point itself is the bound.
+fn cubic_reach(h: impl Fn(f64) -> f64, c2: f64, c1: f64, floor: f64) -> Option<f64> {
+    let disc = c2 * c2 - 3.0 * c1;
+    // the larger root of h', without cancellation
+    let x_crit = if disc.is_nan() || disc <= 0.0 {
+        f64::NEG_INFINITY
+    } else if c2 > 0.0 {
+        -c1 / (c2 + disc.sqrt())
+    } else {
+        (disc.sqrt() - c2) / 3.0
+    };
+    // (a NaN of h counts as non-negative: it ends the search)
+    let negative = |x: f64| h(x) < 0.0;
+    let mut lo = floor.max(x_crit).max(0.0);
+    if !negative(lo) {
+        // h ≥ 0 from lo on, where it increases
+        return (lo > floor).then_some(lo);
+    }
+    let mut hi = (2.0 * lo).max(1.0);
+    for _ in 0..2100 {
+        if !negative(hi) {
+            break;
+        }
+        lo = hi;
+        hi *= 2.0;
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if hi - lo <= 1e-13 * hi || mid <= lo || mid >= hi {
+            break;
+        }
+        if negative(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(hi)
 }
 
 /// Extend a run of kept scan points `[a, b]` to the exact ends of its piece by bisection
@@ -336,4 +406,127 @@ where
         grid[b]
     };
     (lo, hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hopf::hopf_gain;
+    use proptest::prelude::*;
+
+    /// Points with extreme but allowed parameters, where `σ0 vb / g ≫ 1` or the damping is
+    /// huge, beside the paper's.
+    fn extreme_points() -> Vec<Params> {
+        let paper = Params::paper();
+        vec![
+            paper,
+            Params { vb: 1e12, ..paper },
+            Params {
+                sigma0: 1e12,
+                ..paper
+            },
+            Params {
+                sigma1: 1e12,
+                ..paper
+            },
+            Params { n0: 1e12, ..paper },
+            Params { xi: 1e12, ..paper },
+            Params {
+                sigma2: 1e12,
+                ..paper
+            },
+            Params {
+                vb: 1e12,
+                sigma1: 1e12,
+                n0: 1e12,
+                ..paper
+            },
+            Params {
+                sigma0: 1e5,
+                vb: 1.0,
+                ..paper
+            },
+        ]
+    }
+
+    /// No frequency above `ω_hi` has a gain in `[−kc1_max, kc1_max]`: checked on a geometric
+    /// ladder from `ω_hi` up to `1e6 ω_hi`.
+    fn no_gain_in_the_box_above_the_bound(p: &Params, kc1_max: f64) -> Result<f64, String> {
+        let c = Linearization::new(p)
+            .map_err(|e| e.to_string())?
+            .coefficients();
+        let w_hi = omega_upper_bound(c.a0, c.alpha1, c.alpha2, c.b0 * kc1_max);
+        if !(w_hi.is_finite() && w_hi > 0.0) {
+            return Err(format!("ω_hi = {w_hi}"));
+        }
+        for j in 0..=600 {
+            let w = w_hi * 10f64.powf(j as f64 / 100.0);
+            if let Some(k) = hopf_gain(&c, w)
+                && (k / c.b0).abs() <= kc1_max
+            {
+                return Err(format!("ω = {w} > ω_hi = {w_hi} has kc1 = {}", k / c.b0));
+            }
+        }
+        Ok(w_hi)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+        #[test]
+        fn the_frequency_bound_holds(p in crate::test_support::params_strategy(),
+                                     kc1_max in 0.1..1e4f64) {
+            no_gain_in_the_box_above_the_bound(&p, kc1_max).map_err(TestCaseError::fail)?;
+        }
+    }
+
+    /// The bound holds at extreme parameters and is tight where the bound from `Q²` alone is
+    /// not: at vb = 1e12 (a0 ≈ 1e15) it is ω ≈ 2 where that one gave 4.5e7 (some 2e7 branches
+    /// at t1_max = 3 for the scan). At the paper's point (vb = 0.18, kc1_max = 15) it is 2.10
+    /// against 16.5, so the scan is eight times finer there.
+    #[test]
+    fn the_frequency_bound_holds_and_stays_small_at_extreme_parameters() {
+        for p in extreme_points() {
+            for kc1_max in [1.0, 20.0, 1e6] {
+                let w_hi = no_gain_in_the_box_above_the_bound(&p, kc1_max)
+                    .unwrap_or_else(|e| panic!("{p:?}, kc1_max {kc1_max}: {e}"));
+                if kc1_max == 20.0 && p.vb == 1e12 && p.sigma1 == Params::paper().sigma1 {
+                    assert!(w_hi < 10.0, "{w_hi}");
+                }
+            }
+        }
+    }
+
+    /// The pole is the positive root of `x² − Bx − a0²` to rounding where `−B ≫ a0` (the
+    /// textbook root formula gave 0 at vb = 1e12 and lost six digits at σ0 = 1e5).
+    #[test]
+    fn the_pole_is_a_root_of_the_denominator_to_rounding() {
+        for p in extreme_points() {
+            let c = Linearization::new(&p).unwrap().coefficients();
+            let x = pole_x(c.a0, c.alpha1, c.alpha2);
+            let b = c.alpha1 - c.a0 * c.alpha2;
+            assert!(x > 0.0, "{p:?}: {x}");
+            // the residual against the size of the terms, with the product taken exactly
+            let scale = x * x + (b * x).abs() + c.a0 * c.a0;
+            let bx = b * x;
+            let bx_err = b.mul_add(x, -bx);
+            let res = (x * x - bx - c.a0 * c.a0) - bx_err;
+            assert!(
+                res.abs() <= 1e-14 * scale,
+                "{p:?}: x_p = {x}, residual {res:e} of {scale:e}"
+            );
+        }
+    }
+
+    /// At extreme parameters the scan has few branches (some 2e7 at vb = 1e12 and 4e6 at
+    /// σ1 = 1e12 with the bound from `Q²` alone: hours of scanning for one job).
+    #[test]
+    fn extreme_parameters_have_few_branches_to_scan() {
+        let opts = HopfCurveOptions::default();
+        for p in &extreme_points()[1..8] {
+            let c = Linearization::new(p).unwrap().coefficients();
+            let w_hi = omega_upper_bound(c.a0, c.alpha1, c.alpha2, c.b0 * opts.kc1_max);
+            let branches = (w_hi * opts.t1_max / (2.0 * std::f64::consts::PI)).floor();
+            assert!(branches < 1e3, "{p:?}: {branches} branches");
+        }
+    }
 }
