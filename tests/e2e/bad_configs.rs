@@ -270,6 +270,33 @@ fn bad_configs_exit_2_naming_the_line() {
             "output.part_seconds",
             "<= 1e9",
         ),
+        // spectral tolerances beyond what Newton reaches in double precision, or so loose
+        // that unstable points came out stable with status ok
+        (
+            "kind = \"eigen\"\n[eigen]\ntol = 1e-16\n",
+            3,
+            "eigen.tol",
+            "in [1e-12, 1e-4]",
+        ),
+        (
+            "kind = \"critical_velocity\"\n[critical_velocity.spectral]\ntol = 1\n",
+            3,
+            "critical_velocity.spectral.tol",
+            "in [1e-12, 1e-4]",
+        ),
+        // integration tolerances that accept errors of the solution's size
+        (
+            "kind = \"simulate\"\n[simulate]\nrtol = 1e3\n",
+            3,
+            "simulate.rtol",
+            "in [1e-14, 0.01]",
+        ),
+        (
+            "kind = \"simulate\"\n[simulate]\natol = 0.5\n",
+            3,
+            "simulate.atol",
+            "<= 0.01",
+        ),
         (
             "kind = \"hopf_curve\"\n[hopf_curve]\nkc1_max = -1\n",
             3,

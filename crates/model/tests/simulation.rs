@@ -322,6 +322,22 @@ fn invalid_inputs_are_statuses() {
         },
         "rtol",
     );
+    // tolerances that accept errors of the solution's size
+    for (rtol, atol, name) in [
+        (1.0, 1e-9, "rtol"),
+        (1e-15, 1e-9, "rtol"),
+        (1e-6, 0.5, "atol"),
+    ] {
+        check_invalid(
+            &[],
+            &SimulationOptions {
+                rtol,
+                atol,
+                ..o.clone()
+            },
+            name,
+        );
+    }
     check_invalid(
         &[],
         &SimulationOptions {

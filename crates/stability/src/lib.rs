@@ -56,8 +56,8 @@ pub use crossing::{
 };
 pub use generator::{Discretisation, generator_dim, generator_matrix};
 pub use spectrum::{
-    Eigensolver, FRANCIS_MAX_DIM, Options, Root, Spectrum, Workspace, dense_eigenvalues,
-    rightmost_roots, rightmost_roots_with,
+    Eigensolver, FRANCIS_MAX_DIM, Options, Root, Spectrum, TOL_MAX, TOL_MIN, Workspace,
+    dense_eigenvalues, rightmost_roots, rightmost_roots_with,
 };
 
 /// Why a spectral computation failed.

@@ -39,6 +39,16 @@ use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors};
 use faer::{Col, Mat, Par};
 
+/// Smallest [`Options::tol`]: Newton's last step cannot be trusted to fall below about
+/// 1e-15 · |s| in double precision (at 1e-15 the rightmost roots of some LuGre points were
+/// dropped as unconverged and a stable root reported in their place), so a safety factor of
+/// a thousand.
+pub const TOL_MIN: f64 = 1e-12;
+/// Largest [`Options::tol`]: beyond it the adaptive N stops at too coarse a discretisation
+/// and roots with `|Im s| ≤ tol |s|` are made real (at tol = 1 unstable LuGre points were
+/// reported stable).
+pub const TOL_MAX: f64 = 1e-4;
+
 /// Options of the spectral computation. Defaults in brackets.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Options {
@@ -128,8 +138,8 @@ impl Options {
                 allowed,
             })
         };
-        if !(self.tol.is_finite() && self.tol > 0.0) {
-            return bad("tol", self.tol, "finite and > 0");
+        if !(TOL_MIN..=TOL_MAX).contains(&self.tol) {
+            return bad("tol", self.tol, "in [1e-12, 1e-4]");
         }
         if !(self.residual_tol.is_finite() && self.residual_tol > 0.0) {
             return bad("residual_tol", self.residual_tol, "finite and > 0");

@@ -140,3 +140,37 @@ fn workspace_reuse_gives_identical_results() {
         }
     }
 }
+
+/// Tolerances outside [`stability::TOL_MIN`, `stability::TOL_MAX`] are refused: below it
+/// Newton cannot certify the roots in double precision (they were dropped and a root further
+/// left reported as the rightmost), above it the adaptive N stops too coarse.
+#[test]
+fn tolerances_newton_cannot_meet_or_too_loose_are_refused() {
+    let dde = common::scalar(1.0, 1.0);
+    for tol in [1e-15, 1e-13, 1e-3, 1.0] {
+        let opts = Options {
+            tol,
+            ..Options::default()
+        };
+        let r = rightmost_roots(&dde, &opts);
+        assert!(
+            matches!(
+                r,
+                Err(stability::StabilityError::InvalidOption { name: "tol", .. })
+            ),
+            "tol {tol}: {r:?}"
+        );
+    }
+    for tol in [stability::TOL_MIN, 1e-10, stability::TOL_MAX] {
+        let opts = Options {
+            tol,
+            ..Options::default()
+        };
+        let sp = rightmost_roots(&dde, &opts).unwrap();
+        // x' = −x(t − 1): the rightmost pair is W_0(−1) = −0.3181 ± 1.3372i
+        assert!(
+            (sp.roots[0].value.re + 0.318_131_505_204_764).abs() < 1e-4,
+            "{tol}: {sp:?}"
+        );
+    }
+}

@@ -29,6 +29,8 @@ pub use critical_velocity::{
 };
 pub use hopf_curve::{HopfCurveOptions, HopfCurvePoint, hopf_curves};
 pub use point::{PointStability, point_stability, point_stability_with};
+/// The range of [`SpectralOptions::tol`] (`stability::Options::tol`).
+pub use stability::{TOL_MAX as SPECTRAL_TOL_MAX, TOL_MIN as SPECTRAL_TOL_MIN};
 
 /// Why a chart computation failed (becomes a row status + message in a sweep).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]

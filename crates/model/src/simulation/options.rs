@@ -136,6 +136,14 @@ pub enum SimulationError {
     Snapshot(String),
 }
 
+/// Smallest `rtol`: a relative tolerance of a few roundings leaves no room for the error
+/// estimate (about 1e-14 is where the methods' steps stall).
+pub const RTOL_MIN: f64 = 1e-14;
+/// Largest `rtol` and `atol`: looser tolerances let the error control accept steps whose
+/// error is of the size of the solution (at rtol = atol = 1e3 the stick-slip run's x_max came
+/// out as −5.88 where it is 0.41), which no summary should be computed from.
+pub const TOL_MAX: f64 = 1e-2;
+
 /// The stretches of constant parameters of a validated schedule: `(start time, params)`.
 pub type Segments = Vec<(f64, Params)>;
 
@@ -175,14 +183,14 @@ pub fn validate_inputs(
     opt(
         "rtol",
         opts.rtol,
-        opts.rtol.is_finite() && opts.rtol > 0.0,
-        "finite and > 0",
+        (RTOL_MIN..=TOL_MAX).contains(&opts.rtol),
+        "in [1e-14, 0.01]",
     )?;
     opt(
         "atol",
         opts.atol,
-        opts.atol.is_finite() && opts.atol > 0.0,
-        "finite and > 0",
+        opts.atol > 0.0 && opts.atol <= TOL_MAX,
+        "> 0 and <= 0.01",
     )?;
     opt(
         "stick_tol",

@@ -14,6 +14,8 @@ pub enum Check {
     Positive,
     /// `0 < x ≤ max`.
     PositiveUpTo(f64),
+    /// `lo ≤ x ≤ hi`.
+    Within(f64, f64),
 }
 
 impl Check {
@@ -24,6 +26,7 @@ impl Check {
                 Check::NonNegative => x >= 0.0,
                 Check::Positive => x > 0.0,
                 Check::PositiveUpTo(max) => x > 0.0 && x <= max,
+                Check::Within(lo, hi) => (lo..=hi).contains(&x),
             }
     }
 
@@ -33,6 +36,7 @@ impl Check {
             Check::NonNegative => "finite and >= 0".into(),
             Check::Positive => "finite and > 0".into(),
             Check::PositiveUpTo(max) => format!("> 0 and <= {max:e}"),
+            Check::Within(lo, hi) => format!("in [{lo:e}, {hi:e}]"),
         }
     }
 }

@@ -107,7 +107,12 @@ impl Settings {
             None => None,
             Some(_) => Some(cx.int(&r.nodes, &format!("{path}.nodes"), 0, 2, 10_000)? as usize),
         };
-        let tol = cx.float(&r.tol, &format!("{path}.tol"), d.tol, Check::Positive)?;
+        let tol = cx.float(
+            &r.tol,
+            &format!("{path}.tol"),
+            d.tol,
+            Check::Within(model::charts::SPECTRAL_TOL_MIN, model::charts::SPECTRAL_TOL_MAX),
+        )?;
         Ok(Self {
             nodes,
             tol,
