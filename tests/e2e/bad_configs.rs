@@ -270,6 +270,38 @@ fn bad_configs_exit_2_naming_the_line() {
             "output.part_seconds",
             "<= 1e9",
         ),
+        // an array where a section belongs (serde read it by position: `eigen = [10]` as
+        // nodes = 10, `grid = [[0, 1, 2], 0.5]` as the kc1 and t1 axes)
+        (
+            "kind = \"eigen\"\ngrid = [[0, 1, 2], 0.5]\n",
+            2,
+            "grid",
+            "expected a table",
+        ),
+        (
+            "kind = \"eigen\"\neigen = [10]\n",
+            2,
+            "eigen",
+            "expected a table",
+        ),
+        (
+            "kind = \"critical_velocity\"\n[critical_velocity]\nspectral = [16]\n",
+            3,
+            "critical_velocity.spectral",
+            "expected a table",
+        ),
+        (
+            "kind = \"eigen\"\n[grid]\nzip = [[0.1, 0.2]]\n",
+            3,
+            "grid.zip[0]",
+            "expected a table",
+        ),
+        (
+            "kind = \"simulate\"\n[simulate]\nschedule = [1, 2]\n",
+            3,
+            "simulate.schedule[0]",
+            "expected a table",
+        ),
         // spectral tolerances beyond what Newton reaches in double precision, or so loose
         // that unstable points came out stable with status ok
         (

@@ -32,6 +32,77 @@ impl Ctx<'_> {
         }
     }
 
+    /// Sections given as something other than a table: serde would read an array in place of
+    /// a struct by position (`eigen = [10]` as `nodes = 10`, `grid = [[0, 1, 2], 0.5]` as two
+    /// axes), so every key whose value is a section is checked first: `tables` are the dotted
+    /// paths of sections (`*.spectral` for a `spectral` table in any section), `table_arrays`
+    /// those of arrays of tables (`grid.zip`). A text that does not parse is left to
+    /// [`Self::deserialize`], which reports the syntax error.
+    pub(crate) fn check_section_shapes(
+        &self,
+        tables: &[&str],
+        table_arrays: &[&str],
+    ) -> Result<(), ConfigError> {
+        use toml::de::{DeTable, DeValue};
+        let Ok(doc) = DeTable::parse(self.text) else {
+            return Ok(());
+        };
+        let is_table_path = |path: &str| {
+            tables.iter().any(|t| match t.strip_prefix("*.") {
+                Some(tail) => path
+                    .rsplit_once('.')
+                    .is_some_and(|(head, last)| !head.contains('.') && last == tail),
+                None => *t == path,
+            })
+        };
+        fn walk(
+            cx: &Ctx<'_>,
+            table: &DeTable<'_>,
+            prefix: &str,
+            is_table_path: &dyn Fn(&str) -> bool,
+            table_arrays: &[&str],
+        ) -> Result<(), ConfigError> {
+            for (key, value) in table.iter() {
+                let path = if prefix.is_empty() {
+                    key.get_ref().to_string()
+                } else {
+                    format!("{prefix}.{}", key.get_ref())
+                };
+                let span = value.span();
+                match value.get_ref() {
+                    DeValue::Table(t) => walk(cx, t, &path, is_table_path, table_arrays)?,
+                    DeValue::Array(items) if table_arrays.contains(&path.as_str()) => {
+                        for (i, item) in items.iter().enumerate() {
+                            if !item.get_ref().is_table() {
+                                return Err(cx.err(
+                                    item.span(),
+                                    &format!("{path}[{i}]"),
+                                    format!(
+                                        "expected a table ([[{path}]] or {{ … }}), found {}",
+                                        item.get_ref().type_str()
+                                    ),
+                                ));
+                            }
+                        }
+                    }
+                    other if is_table_path(&path) => {
+                        return Err(cx.err(
+                            span,
+                            &path,
+                            format!(
+                                "expected a table ([{path}] or {{ … }}), found {}",
+                                other.type_str()
+                            ),
+                        ));
+                    }
+                    _ => {}
+                }
+            }
+            Ok(())
+        }
+        walk(self, doc.get_ref(), "", &is_table_path, table_arrays)
+    }
+
     /// Parse and deserialize the text. A syntax error is reported at the parser's span (it
     /// has no key: `<toml>`); a type error or an unknown key at the value's span with the
     /// key path that serde followed to it (`simulate.schedule[1].kc9`).

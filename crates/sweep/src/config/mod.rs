@@ -107,6 +107,9 @@ impl Plan {
             file: path.display().to_string(),
             text,
         };
+        let mut tables = vec!["params", "grid", "output", "*.spectral"];
+        tables.extend(crate::kinds::SECTIONS.iter().map(|(name, _)| *name));
+        ctx.check_section_shapes(&tables, &["grid.zip", "simulate.schedule"])?;
         let raw: RawConfig = ctx.deserialize()?;
         let mut plan = validate(&ctx, raw, path, text, String::new())?;
         plan.hash = plan.fingerprint();
