@@ -270,6 +270,13 @@ fn bad_configs_exit_2_naming_the_line() {
             "output.part_seconds",
             "<= 1e9",
         ),
+        // two changes at one time (the later one silently won)
+        (
+            "kind = \"simulate\"\n[simulate]\nt_end = 40\n[[simulate.schedule]]\nt = 10\nkc1 = 1\n[[simulate.schedule]]\nt = 10\nkc1 = 2\n",
+            8,
+            "simulate.schedule[1].t",
+            "set every parameter that changes at one time in one change",
+        ),
         // an array where a section belongs (serde read it by position: `eigen = [10]` as
         // nodes = 10, `grid = [[0, 1, 2], 0.5]` as the kc1 and t1 axes)
         (
@@ -429,6 +436,8 @@ fn bad_usage_exits_2() {
         vec!["run", c, "--shard", "3/3"],
         vec!["run", c, "--shard", "x"],
         vec!["run", c, "--threads", "0"],
+        // (100 000 threads sat for seconds before failing to start)
+        vec!["run", c, "--threads", "100000"],
         vec!["frobnicate"],
         vec!["run", "/nonexistent/config.toml"],
         vec!["inspect", "/nonexistent/dir"],
@@ -464,4 +473,26 @@ fn closed_stdout_is_a_quiet_exit() {
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(!e.contains("panicked"), "{e}");
     assert_eq!(o.status.code(), Some(0), "{e}");
+}
+
+/// Two configs of one file stem in one `run` would write one dataset directory: refused before
+/// any job runs (the first one's dataset was written, then the second refused).
+#[test]
+fn configs_of_one_stem_are_refused_before_any_runs() {
+    let d = scratch("same_stem");
+    std::fs::create_dir_all(d.join("a")).unwrap();
+    std::fs::create_dir_all(d.join("b")).unwrap();
+    let a = write_config(&d.join("a"), "sweep.toml", "kind = \"points\"\n");
+    let b = write_config(&d.join("b"), "sweep.toml", "kind = \"eigen\"\n");
+    let out = d.join("out");
+    let o = stickslip(&[
+        "run",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("would both write"), "{}", stderr(&o));
+    assert!(!out.exists(), "nothing is written");
 }

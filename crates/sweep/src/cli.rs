@@ -50,9 +50,10 @@ pub enum Command {
         /// DIR/<stem>/].
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
-        /// Threads that run jobs (for kinds of cheap jobs the writer is one of them, so N threads
-        /// keep N cores busy) [default: all cores, or RAYON_NUM_THREADS].
-        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+        /// Threads that run jobs, 1 to 4096 (for kinds of cheap jobs the writer is one of them,
+        /// so N threads keep N cores busy) [default: all cores, or RAYON_NUM_THREADS].
+        #[arg(long, value_name = "N",
+              value_parser = clap::value_parser!(u32).range(1..=crate::run::MAX_THREADS as i64))]
         threads: Option<u32>,
         /// Run only shard I of N (0-based), a contiguous slice of the job ids [default: from
         /// SLURM_ARRAY_TASK_ID (minus SLURM_ARRAY_TASK_MIN) / SLURM_ARRAY_TASK_COUNT, else 0/1].
@@ -219,13 +220,29 @@ pub fn main_with(cli: Cli) -> Result<u8, CliError> {
                 None => slurm_shard()?.unwrap_or((0, 1)),
             };
             let several = plans.len() > 1;
-            let mut code = 0;
-            for plan in &plans {
-                let dir = match (&out, several) {
+            let dirs: Vec<PathBuf> = plans
+                .iter()
+                .map(|plan| match (&out, several) {
                     (Some(d), false) => d.clone(),
                     (Some(d), true) => d.join(plan.stem()),
                     (None, _) => Path::new("results").join(plan.stem()),
-                };
+                })
+                .collect();
+            // two configs of one file stem would write one dataset directory: refused before
+            // any of them runs
+            for (i, d) in dirs.iter().enumerate() {
+                if let Some(j) = dirs[..i].iter().position(|e| e == d) {
+                    return Err(CliError::Usage(format!(
+                        "{} and {} would both write {}: give configs with different file names \
+                         (each dataset goes to <out>/<file stem>/), or run them one at a time",
+                        configs[j].display(),
+                        configs[i].display(),
+                        d.display()
+                    )));
+                }
+            }
+            let mut code = 0;
+            for (plan, dir) in plans.iter().zip(dirs) {
                 let opts = RunOptions {
                     out: dir,
                     threads: threads.map(|t| t as usize),

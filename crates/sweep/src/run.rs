@@ -21,6 +21,11 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
+/// Most worker threads of a run (`--threads`, `RAYON_NUM_THREADS`): more than any node's
+/// cores, and far below what the system refuses to start (100 000 threads took the run seconds
+/// to fail).
+pub const MAX_THREADS: u32 = 4096;
+
 /// How to report progress.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Progress {
@@ -343,7 +348,7 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary, RunError> {
         _ => std::env::var("RAYON_NUM_THREADS")
             .ok()
             .and_then(|v| v.parse::<usize>().ok())
-            .filter(|&t| t > 0)
+            .filter(|&t| t > 0 && t <= MAX_THREADS as usize)
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
     };
     // Heavy jobs (seconds) one at a time, a few per worker ahead; light ones in chunks.

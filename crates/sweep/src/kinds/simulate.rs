@@ -404,6 +404,16 @@ impl Settings {
             if tv < last_t || tv > t_end {
                 return Err(cx.err(t.span(), &format!("{path}.t"), format!("t = {tv} must lie in [{last_t}, t_end = {t_end}]: changes are sorted by time")));
             }
+            if k > 0 && tv == last_t {
+                return Err(cx.err(
+                    t.span(),
+                    &format!("{path}.t"),
+                    format!(
+                        "t = {tv} is the time of the change before: set every parameter that \
+                         changes at one time in one change"
+                    ),
+                ));
+            }
             last_t = tv;
             let mut any = false;
             for (name, v) in ch.params() {
