@@ -559,6 +559,45 @@ fn period_doublings_agree_between_the_branches_from_both_hopf_points() {
     both_way_doublings(0.3, 6.0, 40, 2, 2e-6);
 }
 
+/// A random point of the sweep box (t1 = 0.213, kc1 = 2.45, n0 = 0.457, σ0 = 42.9, σ1 = 14.6,
+/// ξ = 0.0376) at the config defaults (exact law, L = 80, mesh adaptation): its two branches
+/// are one curve run both ways and must give the same period doublings. Branch 1 steps 4.6e-3
+/// in vb past the one near vb = 0.02662, and refined on the mesh adapted to the orbit before
+/// the step it came out at 0.0266086 against branch 0's 0.0266152 (an independent RK4 shooting
+/// gives 0.0266151); refined again on a mesh for the refined orbit the two agree to 1e-8.
+#[test]
+fn period_doublings_after_a_long_step_are_refined_on_a_mesh_for_their_orbit() {
+    let p = Params {
+        kc1: 2.44741,
+        t1: 0.212683,
+        n0: 0.457365,
+        sigma0: 42.8973,
+        sigma1: 14.5712,
+        xi: 0.0375802,
+        ..Params::paper()
+    };
+    let opts = PeriodicOrbitOptions {
+        range: (0.005, 1.0),
+        start: Start::All,
+        numerics: periodic::Options {
+            max_points: 400,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let bs = periodic_orbit_branches(&p, &opts).unwrap();
+    assert_eq!(bs.len(), 2);
+    let pd = periodic::SpecialKind::PeriodDoubling;
+    let at: Vec<Vec<f64>> = bs.iter().map(|b| special_params(b, pd)).collect();
+    eprintln!("period doublings {at:?}");
+    assert_eq!(at[0].len(), 2, "{at:?}");
+    assert_eq!(at[1].len(), 2, "{at:?}");
+    for (a, b) in at[0].iter().zip(&at[1]) {
+        assert!((a - b).abs() < 1e-7, "{at:?}");
+    }
+    assert!((at[0][1] - 0.0266151).abs() < 1e-6, "{at:?}");
+}
+
 /// The branches from both Hopf points of `paper(kc1)` at `t1` (ε = 1e-4, `intervals`), the
 /// same curve run both ways: each has `count` period doublings, every one refined to a
 /// multiplier −1 (1e-7), and they agree between the two runs to `tol`.

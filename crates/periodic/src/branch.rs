@@ -1328,9 +1328,51 @@ pub(crate) fn remesh<P: Problem + ?Sized>(
     Some(new)
 }
 
-/// Refine a special point between `base` (tangent `v`) and the point at arclength `h`.
+/// Refine a special point between `base` (tangent `v`) and the point at arclength `h`; with
+/// mesh adaptation on, a period doubling a second time on a mesh equidistributed for the
+/// refined orbit (the
+/// corrector's mesh is the one adapted to `base`, which after a long step can be poor for the
+/// special orbit: a period doubling of stick–slip cycles 4.6e-3 in vb past the last point
+/// came out 6.5e-6 in vb from its place at L = 80, against 3e-8 on a mesh for that orbit).
+/// The corrector's mesh is restored afterwards, for the branch's next step.
 #[allow(clippy::too_many_arguments)]
 fn refine<P: Problem + ?Sized>(
+    c: &mut Corrector<'_, P>,
+    base: &[f64],
+    v: &[f64],
+    h: f64,
+    kind: SpecialKind,
+    base_point: &BranchPoint,
+    opts: &Options,
+    stats: &mut Stats,
+) -> SpecialPoint {
+    let first = refine_on_mesh(c, base, v, h, kind, base_point, opts, stats);
+    // (a fold is where the branch on the corrector's mesh turns, and the branches through
+    // one fold agree to 1e-10 on it: only the multiplier's test function is re-evaluated)
+    let again = first.refined && opts.adapt && kind == SpecialKind::PeriodDoubling;
+    let Some(found) = first.orbit.as_ref().filter(|_| again) else {
+        return first;
+    };
+    let (np, d) = (c.lay.n_profile, c.lay.d);
+    let y = found.to_vec();
+    let new = c.mesh.adapted(&y[..np], d, opts.max_interval_ratio);
+    let onto = |x: &[f64]| {
+        let mut nx = c.mesh.interpolate_onto(&x[..np], d, &new);
+        nx.extend_from_slice(&x[np..]);
+        nx
+    };
+    let (base2, mut v2) = (onto(base), onto(v));
+    let saved = c.mesh.clone();
+    c.set_mesh(new);
+    c.normalise(&mut v2);
+    let second = refine_on_mesh(c, &base2, &v2, h, kind, base_point, opts, stats);
+    c.set_mesh(saved);
+    if second.refined { second } else { first }
+}
+
+/// [`refine`] on the corrector's mesh as it is.
+#[allow(clippy::too_many_arguments)]
+fn refine_on_mesh<P: Problem + ?Sized>(
     c: &mut Corrector<'_, P>,
     base: &[f64],
     v: &[f64],
