@@ -432,3 +432,191 @@ fn an_unwritable_output_directory_is_named_before_any_work() {
         "reason said twice: {msg}"
     );
 }
+
+/// The smoke simulation (time series and segments) on four jobs, two per part.
+const SIDE_TABLES: &str = "kind = \"simulate\"\n[params]\nvb = 0.18\nt1 = 0.75\n\
+    [grid]\nkc1 = [0.0, 5.0, 1.0, 3.0]\n[simulate]\nt_end = 40.0\nsettle = 20.0\n\
+    output_interval = 0.5\nsegment_settle = 10.0\n[[simulate.schedule]]\nt = 20.0\nkc1 = 2.0\n\
+    [output]\npart_rows = 2\n";
+
+/// A main part whose side part is truncated or deleted is incomplete: `status` says so and
+/// exits 1 with --require-complete, `run --resume` removes it with its side parts and
+/// computes its jobs again, giving every table of an uninterrupted run.
+#[test]
+fn r1_a_corrupt_or_missing_side_part_makes_its_main_part_incomplete() {
+    let d = scratch("side-parts");
+    let cfg = write_config(&d, "s.toml", SIDE_TABLES);
+    let c = cfg.to_str().unwrap();
+    let out = d.join("ds");
+    let o_s = out.to_str().unwrap();
+    let o = stickslip(&["run", c, "--out", o_s, "-q"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let tables = || {
+        ["", "timeseries", "segments"]
+            .map(|t| read(&out.join(t)).rows)
+            .to_vec()
+    };
+    let expected = tables();
+    assert!(expected.iter().all(|t| !t.is_empty()));
+    let first = "part-000000000000-000000000002.parquet";
+    let second = "part-000000000002-000000000004.parquet";
+    // a truncated time-series part
+    let f = std::fs::File::options()
+        .write(true)
+        .open(out.join("timeseries").join(first))
+        .unwrap();
+    f.set_len(50).unwrap();
+    drop(f);
+    let o = stickslip(&["status", o_s, "--require-complete"]);
+    let text = stdout(&o);
+    assert_eq!(o.status.code(), Some(1), "{text}");
+    assert!(
+        text.contains(&format!("incomplete: {}", out.join(first).display()))
+            && text.contains("jobs:     2 of 4 present"),
+        "{text}"
+    );
+    let o = stickslip(&["run", c, "--out", o_s, "--resume"]);
+    let msg = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{msg}");
+    assert!(
+        msg.contains("moved it to") && msg.contains("was incomplete"),
+        "{msg}"
+    );
+    assert!(
+        out.join("timeseries")
+            .join(format!(".corrupt-{first}"))
+            .exists()
+    );
+    assert_eq!(tables(), expected);
+    // a deleted segments part
+    std::fs::remove_file(out.join("segments").join(second)).unwrap();
+    let o = stickslip(&["status", o_s, "--require-complete"]);
+    let text = stdout(&o);
+    assert_eq!(o.status.code(), Some(1), "{text}");
+    assert!(
+        text.contains(&format!("segments/{second} is missing")),
+        "{text}"
+    );
+    // without --resume the shard's parts are refused as before
+    let o = stickslip(&["run", c, "--out", o_s]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = stickslip(&["run", c, "--out", o_s, "--resume"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(tables(), expected);
+    let o = stickslip(&["status", o_s, "--require-complete"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+}
+
+/// A copy of a part (`part-… (1).parquet`, or under another part's name) and a part of
+/// another dataset whose jobs overlap are reported by `status` (exit 1 with
+/// --require-complete) and refused by `run --resume` (exit 2), naming the files.
+#[test]
+fn r2_duplicated_and_overlapping_parts_are_reported_and_refused() {
+    let d = scratch("duplicates");
+    let cfg = root().join("configs/smoke/eigen.toml");
+    let c = cfg.to_str().unwrap();
+    let out = d.join("ds");
+    let o_s = out.to_str().unwrap();
+    let o = stickslip(&["run", c, "--out", o_s, "-q"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let expected = read(&out);
+    let part = out.join("part-000000000000-000000000012.parquet");
+    let half = d.join("half");
+    let o = stickslip(&[
+        "run",
+        c,
+        "--out",
+        half.to_str().unwrap(),
+        "--shard",
+        "0/2",
+        "-q",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let half_part = "part-000000000000-000000000006.parquet";
+    let cases = [
+        ("part-000000000000-000000000012 (1).parquet", part.clone()),
+        ("part-000000000000-000000000004.parquet", part.clone()),
+        (half_part, half.join(half_part)),
+    ];
+    for (name, from) in cases {
+        let copy = out.join(name);
+        std::fs::copy(&from, &copy).unwrap();
+        let o = stickslip(&["status", o_s, "--require-complete"]);
+        let text = stdout(&o);
+        assert_eq!(o.status.code(), Some(1), "{name}: {text}");
+        assert!(text.contains(&copy.display().to_string()), "{name}: {text}");
+        let o = stickslip(&["run", c, "--out", o_s, "--resume"]);
+        let msg = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{name}: {msg}");
+        assert!(msg.contains(&copy.display().to_string()), "{name}: {msg}");
+        if name == half_part {
+            assert!(
+                msg.contains(&part.display().to_string()) && msg.contains("same jobs"),
+                "{msg}"
+            );
+        }
+        std::fs::remove_file(&copy).unwrap();
+    }
+    assert_eq!(read(&out), expected);
+    let o = stickslip(&["status", o_s, "--require-complete"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+}
+
+/// `status` of one shard of 10^5 (and of 10^15) over 10^9 jobs: a few lines, the missing
+/// shards as SLURM index ranges, in well under a second's work per shard count.
+#[test]
+fn r3_status_output_does_not_grow_with_the_shard_count() {
+    let d = scratch("many-shards");
+    let cfg = write_config(
+        &d,
+        "p.toml",
+        "kind = \"points\"\n[grid]\nkc1 = { linspace = [0, 1, 1000000000] }\n",
+    );
+    let c = cfg.to_str().unwrap();
+    let big = "1000000000000000";
+    for (shard, n, lines) in [
+        (
+            "0/100000",
+            "100000",
+            [
+                "  0/100000  jobs 0..10000  complete (10000/10000)".to_string(),
+                "  1/100000 … 99999/100000  jobs 10000..1000000000  missing (0/999990000)".into(),
+                "  99999 of 100000 shards incomplete; resubmit exactly those:".into(),
+                "    sbatch --array=1-99999 scripts/slurm/sweep-array.sbatch".into(),
+            ],
+        ),
+        // the shard of 10^15 that holds job 0; with more shards than jobs the array also
+        // names the shards without a job between those with one
+        (
+            "999999/1000000000000000",
+            big,
+            [
+                format!("  0/{big} … 1999998/{big}  jobs 0..1  complete (1/1)"),
+                format!(
+                    "  1999999/{big} … 999999999999999/{big}  jobs 1..1000000000  missing (0/999999999)"
+                ),
+                format!("  999999999 of {big} shards incomplete; resubmit exactly those:"),
+                "    sbatch --array=1999999-999999999999999 scripts/slurm/sweep-array.sbatch"
+                    .into(),
+            ],
+        ),
+    ] {
+        let out = d.join(format!("ds{n}"));
+        let o_s = out.to_str().unwrap();
+        let o = stickslip(&["run", c, "--out", o_s, "--shard", shard, "-q"]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let t0 = Instant::now();
+        let o = stickslip(&["status", o_s]);
+        let took = t0.elapsed();
+        let text = stdout(&o);
+        assert_eq!(o.status.code(), Some(0), "{text}");
+        assert!(took < Duration::from_secs(10), "{took:?}");
+        assert!(text.lines().count() < 40 && text.len() < 4000, "{text}");
+        for l in lines {
+            assert!(
+                text.lines().any(|t| t.starts_with(&l)),
+                "no `{l}` in:\n{text}"
+            );
+        }
+    }
+}

@@ -241,6 +241,12 @@ pub fn main_with(cli: Cli) -> Result<u8, CliError> {
                     allow_code_change,
                 };
                 let s = crate::run::run(plan, &opts)?;
+                for (path, why) in &s.recomputed {
+                    eprintln!(
+                        "stickslip: warning: {} was incomplete ({why}); removed it with its side parts and computed its jobs again",
+                        path.display()
+                    );
+                }
                 for (path, aside, why) in &s.moved_aside {
                     eprintln!(
                         "stickslip: warning: {} was not a readable part ({why}); moved it to {} and computed its jobs again",
@@ -374,28 +380,113 @@ fn print_plan(plan: &Plan) {
     out!();
 }
 
-/// The commands that finish exactly the incomplete shards `todo` of `n`: a SLURM array over
-/// their indices (scripts/slurm/sweep-array.sbatch, one shard per task), or one run each.
-fn print_resubmit(config: &str, dir: &Path, n: u64, todo: &[u64]) {
-    let list: Vec<String> = todo.iter().map(u64::to_string).collect();
+/// SLURM's `--array` list of the inclusive index ranges: `1-99999`, `3`, commas between.
+fn array_spec(ranges: &[(u64, u64)]) -> String {
+    let list: Vec<String> = ranges
+        .iter()
+        .map(|&(f, l)| {
+            if f == l {
+                f.to_string()
+            } else {
+                format!("{f}-{l}")
+            }
+        })
+        .collect();
+    list.join(",")
+}
+
+/// Lines of shard states printed for one shard count; the rest is summarised.
+const SHARD_LINES: usize = 20;
+
+/// The shard states of one shard count `n`, one line per shard for a few, else one line per
+/// run of shards of one state (the first [`SHARD_LINES`], the rest summarised), then
+/// the commands that finish exactly the incomplete shards: a SLURM array over their index
+/// ranges (scripts/slurm/sweep-array.sbatch, one shard per task), or one run each. The output
+/// grows with the number of missing job ranges, not with `n`.
+fn print_shards(config: &str, dir: &Path, total: u64, n: u64, covered: &[(u64, u64)]) {
+    let cov = dataset::shard_coverage(total, n, covered);
+    out!("shards of {n}:");
+    if n <= SHARD_LINES as u64 {
+        // few shards: each on its line
+        for i in 0..n {
+            let r = shard_range(total, i, n);
+            let got = dataset::overlap(r, covered);
+            out!(
+                "  {i}/{n}  jobs {}..{}  {} ({got}/{})",
+                r.0,
+                r.1,
+                dataset::ShardState::of(got, r.1 - r.0).name(),
+                r.1 - r.0
+            );
+        }
+    }
+    let runs = if n <= SHARD_LINES as u64 {
+        &[][..]
+    } else {
+        &cov.runs[..]
+    };
+    for r in runs.iter().take(SHARD_LINES) {
+        let shards = if r.first == r.last {
+            format!("{}/{n}", r.first)
+        } else {
+            format!("{}/{n} … {}/{n}", r.first, r.last)
+        };
+        out!(
+            "  {shards}  jobs {}..{}  {} ({}/{})",
+            r.jobs.0,
+            r.jobs.1,
+            r.state.name(),
+            r.present,
+            r.jobs.1 - r.jobs.0
+        );
+    }
+    if runs.len() > SHARD_LINES {
+        let rest = &runs[SHARD_LINES..];
+        let count = |st| rest.iter().filter(|r| r.state == st).count();
+        out!(
+            "  … {} more lines up to shard {}/{n}: {} partial shards, {} runs of missing and {} of complete ones",
+            rest.len(),
+            n - 1,
+            count(dataset::ShardState::Partial),
+            count(dataset::ShardState::Missing),
+            count(dataset::ShardState::Complete)
+        );
+    }
+    if cov.incomplete.is_empty() {
+        return;
+    }
     out!(
         "  {} of {n} shards incomplete; resubmit exactly those:",
-        todo.len()
+        cov.incomplete_shards
     );
     out!(
         "    sbatch --array={} scripts/slurm/sweep-array.sbatch {config} {} {n}",
-        list.join(","),
+        array_spec(&cov.incomplete),
         dir.display()
     );
-    out!("  or run them here (--resume keeps every complete part):");
-    for i in todo.iter().take(3) {
+    if n > total {
         out!(
-            "    stickslip run {config} --out {} --resume --shard {i}/{n}",
-            dir.display()
+            "    (more shards than jobs: the array also names the shards between them that hold no job; they finish at once)"
         );
     }
-    if todo.len() > 3 {
-        out!("    … ({} more)", todo.len() - 3);
+    out!("  or run them here (--resume keeps every complete part):");
+    let mut shown = 0u64;
+    'ranges: for &(f, l) in &cov.incomplete {
+        let mut i = f;
+        while let Some(s) = dataset::next_shard_with_jobs(total, n, i).filter(|&s| s <= l) {
+            if shown == 3 {
+                break 'ranges;
+            }
+            out!(
+                "    stickslip run {config} --out {} --resume --shard {s}/{n}",
+                dir.display()
+            );
+            shown += 1;
+            i = s + 1;
+        }
+    }
+    if cov.incomplete_shards > shown {
+        out!("    … ({} more)", cov.incomplete_shards - shown);
     }
 }
 
@@ -413,11 +504,29 @@ fn inspect(dir: &Path, show_config: bool, require_complete: bool) -> Result<u8, 
         for (p, why) in &scan.invalid {
             out!("invalid:  {} ({why})", p.display());
         }
+        for (p, why) in &scan.foreign {
+            out!("foreign:  {} ({why})", p.display());
+        }
         for t in &scan.temps {
             out!("unfinished (ignored): {}", t.display());
         }
         return Ok(if require_complete { 1 } else { 0 });
     };
+    // The side tables of the kind, from the plan recorded in the footer (else those present):
+    // a main part counts only with its part in each.
+    let recorded = first.meta.get(keys::CONFIG).and_then(|text| {
+        let file = first
+            .meta
+            .get(keys::CONFIG_FILE)
+            .map_or("dataset.toml", String::as_str);
+        Plan::from_str(Path::new(file), text).ok()
+    });
+    let side_names: Vec<&str> = match &recorded {
+        Some(plan) => plan.task.side_tables().iter().map(|t| t.name).collect(),
+        None => scan.side.keys().map(String::as_str).collect(),
+    };
+    let (parts, incomplete) = scan.completeness(&side_names);
+    let overlaps = scan.overlaps();
     let m = |k: &str| first.meta.get(k).cloned().unwrap_or_else(|| "?".into());
     out!("kind:     {}", m(keys::KIND));
     out!(
@@ -460,17 +569,17 @@ fn inspect(dir: &Path, show_config: bool, require_complete: bool) -> Result<u8, 
             hashes.len()
         );
     }
-    let rows: u64 = scan.parts.iter().map(|p| p.rows).sum();
-    let failed: u64 = scan.parts.iter().map(|p| p.failed_jobs).sum();
+    let rows: u64 = parts.iter().map(|p| p.rows).sum();
+    let failed: u64 = parts.iter().map(|p| p.failed_jobs).sum();
     let total = first.total_jobs;
-    let covered = dataset::union(scan.parts.iter().map(|p| (p.start, p.end)));
+    let covered = dataset::union(parts.iter().map(|p| (p.start, p.end)));
     let have = dataset::overlap((0, total), &covered);
-    out!("parts:    {} ({} rows)", scan.parts.len(), rows);
+    out!("parts:    {} ({} rows)", parts.len(), rows);
     out!(
         "jobs:     {have} of {total} present ({failed} with failures){}",
         if have == total { ", complete" } else { "" }
     );
-    let counts = dataset::status_counts(&scan.parts)?;
+    let counts = dataset::status_counts(parts.iter().copied())?;
     let counts: Vec<String> = counts.iter().map(|(k, v)| format!("{k} {v}")).collect();
     out!("status:   {}", counts.join(", "));
     let schema = dataset::arrow_schema(&first.path)?;
@@ -502,31 +611,7 @@ fn inspect(dir: &Path, show_config: bool, require_complete: bool) -> Result<u8, 
     counts.sort();
     counts.dedup();
     for n in counts {
-        out!("shards of {n}:");
-        let mut incomplete = Vec::new();
-        for i in 0..n {
-            let r = shard_range(total, i, n);
-            let got = dataset::overlap(r, &covered);
-            let state = if got == r.1 - r.0 {
-                "complete"
-            } else if got == 0 {
-                "missing"
-            } else {
-                "partial"
-            };
-            out!(
-                "  {i}/{n}  jobs {}..{}  {state} ({got}/{})",
-                r.0,
-                r.1,
-                r.1 - r.0
-            );
-            if state != "complete" {
-                incomplete.push(i);
-            }
-        }
-        if !incomplete.is_empty() {
-            print_resubmit(&m(keys::CONFIG_FILE), dir, n, &incomplete);
-        }
+        print_shards(&m(keys::CONFIG_FILE), dir, total, n, &covered);
     }
     let gaps = dataset::missing((0, total), &covered);
     if !gaps.is_empty() {
@@ -547,9 +632,27 @@ fn inspect(dir: &Path, show_config: bool, require_complete: bool) -> Result<u8, 
             p.display()
         );
     }
-    for p in &scan.foreign {
+    for i in &incomplete {
         out!(
-            "foreign:  {} (not a stickslip part; DIR/*.parquet readers would read it: move it out)",
+            "incomplete: {} ({}; `run --resume` removes it with its side parts and computes its jobs again)",
+            i.part.path.display(),
+            i.why
+        );
+    }
+    for (a, b) in &overlaps {
+        out!(
+            "overlap:  {} (jobs {}..{}) and {} (jobs {}..{}) hold the same jobs (DIR/*.parquet readers would read them twice: move one out)",
+            a.path.display(),
+            a.start,
+            a.end,
+            b.path.display(),
+            b.start,
+            b.end
+        );
+    }
+    for (p, why) in &scan.foreign {
+        out!(
+            "foreign:  {} ({why}; not a part of this dataset, but DIR/*.parquet readers would read it: move it out)",
             p.display()
         );
     }
@@ -560,7 +663,10 @@ fn inspect(dir: &Path, show_config: bool, require_complete: bool) -> Result<u8, 
         out!("--- config ---\n{}", m(keys::CONFIG));
         out!("--- resolved plan ---\n{}", m(keys::PLAN));
     }
-    let unclean = !scan.invalid.is_empty() || !scan.foreign.is_empty();
+    let unclean = !scan.invalid.is_empty()
+        || !scan.foreign.is_empty()
+        || !incomplete.is_empty()
+        || !overlaps.is_empty();
     Ok(if require_complete && (have < total || unclean) {
         1
     } else {

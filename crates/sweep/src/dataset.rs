@@ -149,8 +149,26 @@ pub struct Scan {
     pub invalid: Vec<(PathBuf, String)>,
     /// Temporary files of unfinished parts (of every table).
     pub temps: Vec<PathBuf>,
-    /// `.parquet` files not named like parts: not ours, but read by `DIR/*.parquet` globs.
-    pub foreign: Vec<PathBuf>,
+    /// `.parquet` files that are not parts of the dataset, read by `DIR/*.parquet` globs all
+    /// the same (path, why): names other than `part-<start>-<end>.parquet` (a copy
+    /// `part-… (1).parquet`, a user's file), and parts whose footer holds other jobs than
+    /// their name says (a copy or a part renamed by hand).
+    pub foreign: Vec<(PathBuf, String)>,
+}
+
+/// The job range in a part's file name: `part-<start>-<end>.parquet` exactly as
+/// [`part_name`] writes it (at least 12 digits each, zero-padded), `start < end`.
+pub fn parse_part_name(name: &str) -> Option<(u64, u64)> {
+    let (a, b) = name
+        .strip_prefix("part-")?
+        .strip_suffix(".parquet")?
+        .split_once('-')?;
+    let digits = |s: &str| !s.is_empty() && s.bytes().all(|c| c.is_ascii_digit());
+    if !digits(a) || !digits(b) {
+        return None;
+    }
+    let (start, end) = (a.parse().ok()?, b.parse().ok()?);
+    (start < end && part_name(start, end) == name).then_some((start, end))
 }
 
 fn parse_range(s: &str) -> Option<(u64, u64)> {
@@ -214,13 +232,22 @@ fn scan_one(dir: &Path, parts: &mut Vec<PartInfo>, scan: &mut Scan) -> Result<()
         };
         if name.starts_with(".tmp-part-") {
             scan.temps.push(path.clone());
-        } else if name.starts_with("part-") && name.ends_with(".parquet") {
+        } else if let Some((start, end)) = parse_part_name(name) {
             match read_footer(&path) {
-                Ok(p) => parts.push(p),
+                Ok(p) if (p.start, p.end) == (start, end) => parts.push(p),
+                Ok(p) => scan.foreign.push((
+                    path.clone(),
+                    format!(
+                        "named for jobs {start}..{end}, its footer holds jobs {}..{}: a copy \
+                         or a renamed part",
+                        p.start, p.end
+                    ),
+                )),
                 Err(why) => scan.invalid.push((path.clone(), why)),
             }
         } else if name.ends_with(".parquet") && !name.starts_with('.') {
-            scan.foreign.push(path.clone());
+            scan.foreign
+                .push((path.clone(), "not named part-<start>-<end>.parquet".into()));
         }
     }
     parts.sort_by_key(|p| (p.start, p.end));
@@ -255,6 +282,81 @@ pub fn scan(dir: &Path) -> Result<Scan, DatasetError> {
         }
     }
     Ok(s)
+}
+
+impl Scan {
+    /// Pairs of parts of one table whose job ranges overlap (each part with the one before it
+    /// that reaches furthest): `DIR/*.parquet` readers would read their common jobs twice.
+    pub fn overlaps(&self) -> Vec<(&PartInfo, &PartInfo)> {
+        let mut out = Vec::new();
+        for parts in std::iter::once(&self.parts).chain(self.side.values()) {
+            let mut reach: Option<&PartInfo> = None;
+            for p in parts {
+                match reach {
+                    Some(r) if p.start < r.end => {
+                        out.push((r, p));
+                        if p.end > r.end {
+                            reach = Some(p);
+                        }
+                    }
+                    _ => reach = Some(p),
+                }
+            }
+        }
+        out
+    }
+
+    /// The main parts split into those whose jobs are complete — a readable part of the same
+    /// name in every side table of `side` (the writer writes one per side table for every
+    /// main part, without rows if the jobs had none, before the main part) — and those that
+    /// lack one, each with what is missing.
+    pub fn completeness(&self, side: &[&str]) -> (Vec<&PartInfo>, Vec<Incomplete<'_>>) {
+        let mut complete = Vec::new();
+        let mut incomplete = Vec::new();
+        for p in &self.parts {
+            let name = part_name(p.start, p.end);
+            let mut lacks = Vec::new();
+            for &t in side {
+                let found = self
+                    .side
+                    .get(t)
+                    .is_some_and(|v| v.iter().any(|s| (s.start, s.end) == (p.start, p.end)));
+                if found {
+                    continue;
+                }
+                let bad = self.invalid.iter().find(|(path, _)| {
+                    path.file_name().and_then(|n| n.to_str()) == Some(name.as_str())
+                        && path
+                            .parent()
+                            .and_then(|d| d.file_name())
+                            .and_then(|n| n.to_str())
+                            == Some(t)
+                });
+                match bad {
+                    Some((_, why)) => lacks.push(format!("{t}/{name} is not readable ({why})")),
+                    None => lacks.push(format!("{t}/{name} is missing")),
+                }
+            }
+            if lacks.is_empty() {
+                complete.push(p);
+            } else {
+                incomplete.push(Incomplete {
+                    part: p,
+                    why: lacks.join("; "),
+                });
+            }
+        }
+        (complete, incomplete)
+    }
+}
+
+/// A main part without a readable part of its jobs in one of the side tables.
+#[derive(Clone, Debug)]
+pub struct Incomplete<'a> {
+    /// The main part.
+    pub part: &'a PartInfo,
+    /// What is missing, in words.
+    pub why: String,
 }
 
 /// Union of the half-open ranges, merged and sorted.
@@ -296,6 +398,160 @@ pub fn overlap(range: (u64, u64), covered: &[(u64, u64)]) -> u64 {
         .iter()
         .map(|&(a, b)| b.min(range.1).saturating_sub(a.max(range.0)))
         .sum()
+}
+
+/// The shard of `count` that holds job `job` of `total` (`job < total`): the inverse of
+/// [`crate::grid::shard_range`], whose shard `i` starts at `⌊total·i/count⌋`.
+pub fn shard_of(total: u64, count: u64, job: u64) -> u64 {
+    // the largest i with ⌊total·i/count⌋ ≤ job, i.e. total·i < (job + 1)·count
+    (((job as u128 + 1) * count as u128 - 1) / total.max(1) as u128) as u64
+}
+
+/// Whether every job of a run of shards is present, none, or some.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ShardState {
+    /// Every job present (also a shard without jobs).
+    Complete,
+    /// Some jobs present.
+    Partial,
+    /// No job present.
+    Missing,
+}
+
+impl ShardState {
+    /// The state of shards of `jobs` jobs of which `present` are present.
+    pub fn of(present: u64, jobs: u64) -> Self {
+        if present == jobs {
+            ShardState::Complete
+        } else if present == 0 {
+            ShardState::Missing
+        } else {
+            ShardState::Partial
+        }
+    }
+
+    /// The state in words.
+    pub fn name(self) -> &'static str {
+        match self {
+            ShardState::Complete => "complete",
+            ShardState::Partial => "partial",
+            ShardState::Missing => "missing",
+        }
+    }
+}
+
+/// Consecutive shards `first..=last` of one state (a partial shard is a run of its own; a
+/// shard without jobs joins the run it sits in).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ShardRun {
+    /// First shard.
+    pub first: u64,
+    /// Last shard.
+    pub last: u64,
+    /// Their jobs, `start..end`.
+    pub jobs: (u64, u64),
+    /// Jobs of them present.
+    pub present: u64,
+    /// Their state.
+    pub state: ShardState,
+}
+
+/// How the shards of one shard count are covered.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ShardCoverage {
+    /// Every shard, in runs of one state, in order.
+    pub runs: Vec<ShardRun>,
+    /// The shards that hold a missing job, as merged inclusive ranges `first..=last` (with
+    /// more shards than jobs, a range also holds the shards without jobs between them).
+    pub incomplete: Vec<(u64, u64)>,
+    /// Shards with a missing job.
+    pub incomplete_shards: u64,
+}
+
+/// The coverage of the `count` shards of `total` jobs by the (merged, sorted) `covered`
+/// ranges, in time proportional to the number of ranges (not to `count`).
+pub fn shard_coverage(total: u64, count: u64, covered: &[(u64, u64)]) -> ShardCoverage {
+    let count = count.max(1);
+    let at = |i: u64| ((total as u128 * i as u128) / count as u128) as u64;
+    let mut prefix = Vec::with_capacity(covered.len() + 1);
+    prefix.push(0u64);
+    for &(a, b) in covered {
+        prefix.push(prefix[prefix.len() - 1] + (b - a));
+    }
+    let present = |a: u64, b: u64| -> u64 {
+        let i = covered.partition_point(|r| r.1 <= a);
+        let j = covered.partition_point(|r| r.0 < b);
+        if i >= j {
+            return 0;
+        }
+        prefix[j] - prefix[i] - a.saturating_sub(covered[i].0) - covered[j - 1].1.saturating_sub(b)
+    };
+    let mut cov = ShardCoverage::default();
+    let push = |runs: &mut Vec<ShardRun>, first: u64, last: u64| {
+        let jobs = (at(first), at(last + 1));
+        let got = present(jobs.0, jobs.1);
+        let state = ShardState::of(got, jobs.1 - jobs.0);
+        match runs.last_mut() {
+            Some(r) if r.state == state && state != ShardState::Partial => {
+                r.last = last;
+                r.jobs.1 = jobs.1;
+                r.present += got;
+            }
+            _ => runs.push(ShardRun {
+                first,
+                last,
+                jobs,
+                present: got,
+                state,
+            }),
+        }
+    };
+    // first shard not described yet
+    let mut next = 0u64;
+    for (a, b) in missing((0, total), covered) {
+        let (s, e) = (shard_of(total, count, a), shard_of(total, count, b - 1));
+        match cov.incomplete.last_mut() {
+            Some(r) if s <= r.1 + 1 => r.1 = r.1.max(e),
+            _ => cov.incomplete.push((s, e)),
+        }
+        // the gap's first shard, the shards inside it, its last shard (the first may be the
+        // last shard of the gap before, described already)
+        for (f, l) in [(s, s), (s + 1, e.saturating_sub(1)), (e, e)] {
+            if l < f || f < next {
+                continue;
+            }
+            if next < f {
+                push(&mut cov.runs, next, f - 1);
+            }
+            push(&mut cov.runs, f, l);
+            next = l + 1;
+        }
+    }
+    if next < count {
+        push(&mut cov.runs, next, count - 1);
+    }
+    cov.incomplete_shards = cov
+        .incomplete
+        .iter()
+        .map(|&(f, l)| {
+            if count <= total {
+                l - f + 1
+            } else {
+                // at most one job per shard: as many shards with jobs as jobs
+                at(l + 1) - at(f)
+            }
+        })
+        .sum();
+    cov
+}
+
+/// The first shard at or after `i` that holds a job, if any.
+pub fn next_shard_with_jobs(total: u64, count: u64, i: u64) -> Option<u64> {
+    if i >= count {
+        return None;
+    }
+    let start = ((total as u128 * i as u128) / count.max(1) as u128) as u64;
+    (start < total).then(|| shard_of(total, count, start))
 }
 
 /// Metadata common to every part of a run.
@@ -655,7 +911,9 @@ impl PartWriter {
 }
 
 /// Count the values of the `status` column over the parts.
-pub fn status_counts(parts: &[PartInfo]) -> Result<BTreeMap<String, u64>, DatasetError> {
+pub fn status_counts<'a>(
+    parts: impl IntoIterator<Item = &'a PartInfo>,
+) -> Result<BTreeMap<String, u64>, DatasetError> {
     let mut counts = BTreeMap::new();
     for p in parts {
         let file = File::open(&p.path).map_err(io("cannot open", &p.path))?;
@@ -793,6 +1051,159 @@ mod tests {
             chunks(&main)
         );
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// Every shard's state, one by one (the definition `shard_coverage` must agree with).
+    fn states_one_by_one(total: u64, count: u64, covered: &[(u64, u64)]) -> Vec<ShardState> {
+        (0..count)
+            .map(|i| {
+                let r = crate::grid::shard_range(total, i, count);
+                ShardState::of(overlap(r, covered), r.1 - r.0)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn shard_coverage_agrees_with_the_shards_one_by_one() {
+        let covers: [&[(u64, u64)]; 5] = [
+            &[],
+            &[(0, 3)],
+            &[(2, 5), (7, 8)],
+            &[(0, 1), (3, 4), (6, 9), (11, 12)],
+            &[(0, 12)],
+        ];
+        for total in [0, 1, 5, 12] {
+            for count in [1, 2, 3, 5, 7, 12, 13, 40] {
+                for cov in covers {
+                    let cov = union(cov.iter().map(|&(a, b)| (a.min(total), b.min(total))));
+                    let want = states_one_by_one(total, count, &cov);
+                    let got = shard_coverage(total, count, &cov);
+                    let ctx = format!("total {total}, count {count}, covered {cov:?}: {got:?}");
+                    let mut flat = Vec::new();
+                    let mut next = 0;
+                    for r in &got.runs {
+                        assert_eq!(r.first, next, "{ctx}");
+                        let jobs = (
+                            crate::grid::shard_range(total, r.first, count).0,
+                            crate::grid::shard_range(total, r.last, count).1,
+                        );
+                        assert_eq!(r.jobs, jobs, "{ctx}");
+                        assert_eq!(r.present, overlap(jobs, &cov), "{ctx}");
+                        flat.extend((r.first..=r.last).map(|_| r.state));
+                        next = r.last + 1;
+                    }
+                    // a shard without jobs is complete on its own, and takes the state of
+                    // the run it sits in
+                    assert_eq!(flat.len(), want.len(), "{ctx}");
+                    for (i, (f, w)) in flat.iter().zip(&want).enumerate() {
+                        let r = crate::grid::shard_range(total, i as u64, count);
+                        assert!(f == w || r.0 == r.1, "shard {i}: {ctx}");
+                    }
+                    // the incomplete ranges hold every incomplete shard, and otherwise only
+                    // shards without jobs
+                    let mut n = 0;
+                    for i in 0..count {
+                        let inside = got.incomplete.iter().any(|&(f, l)| (f..=l).contains(&i));
+                        let r = crate::grid::shard_range(total, i, count);
+                        if want[i as usize] != ShardState::Complete {
+                            assert!(inside, "shard {i}: {ctx}");
+                            n += 1;
+                        } else if inside {
+                            assert_eq!(r.0, r.1, "complete shard {i} with jobs listed: {ctx}");
+                        }
+                    }
+                    assert_eq!(got.incomplete_shards, n, "{ctx}");
+                    let with_jobs: Vec<u64> = (0..count)
+                        .filter(|&i| {
+                            let r = crate::grid::shard_range(total, i, count);
+                            r.0 < r.1
+                        })
+                        .collect();
+                    for i in 0..count {
+                        let want = with_jobs.iter().copied().find(|&j| j >= i);
+                        assert_eq!(next_shard_with_jobs(total, count, i), want, "{i}: {ctx}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn shard_coverage_takes_time_of_the_ranges_not_of_the_shards() {
+        // 10^9 jobs in 10^15 shards, the first 10^4 jobs present: two runs
+        let (total, count) = (1_000_000_000, 1_000_000_000_000_000);
+        let t0 = std::time::Instant::now();
+        let c = shard_coverage(total, count, &[(0, 10_000)]);
+        assert!(t0.elapsed() < std::time::Duration::from_secs(1));
+        assert_eq!(c.runs.len(), 2, "{c:?}");
+        assert_eq!(c.runs[0].state, ShardState::Complete);
+        assert_eq!(c.runs[1].state, ShardState::Missing);
+        assert_eq!(c.runs[1].last, count - 1);
+        assert_eq!(c.incomplete_shards, total - 10_000);
+        assert_eq!(
+            c.incomplete,
+            vec![(shard_of(total, count, 10_000), count - 1)]
+        );
+        // 10^5 shards, shard 0 present
+        let c = shard_coverage(total, 100_000, &[(0, 10_000)]);
+        assert_eq!(c.incomplete, vec![(1, 99_999)]);
+        assert_eq!(c.incomplete_shards, 99_999);
+    }
+
+    fn info(start: u64, end: u64) -> PartInfo {
+        PartInfo {
+            path: PathBuf::from(part_name(start, end)),
+            start,
+            end,
+            rows: end - start,
+            failed_jobs: 0,
+            hash: String::new(),
+            shard: (0, 1),
+            total_jobs: 20,
+            meta: BTreeMap::new(),
+        }
+    }
+
+    #[test]
+    fn r2_overlapping_parts_are_paired() {
+        let ranges = |pairs: Vec<(&PartInfo, &PartInfo)>| -> Vec<_> {
+            pairs
+                .iter()
+                .map(|(a, b)| ((a.start, a.end), (b.start, b.end)))
+                .collect()
+        };
+        let mut scan = Scan {
+            parts: vec![info(0, 4), info(4, 8), info(8, 12)],
+            ..Scan::default()
+        };
+        assert!(scan.overlaps().is_empty());
+        // a part inside a longer one, and one past its end
+        scan.parts = vec![info(0, 10), info(2, 4), info(6, 12), info(12, 14)];
+        assert_eq!(
+            ranges(scan.overlaps()),
+            [((0, 10), (2, 4)), ((0, 10), (6, 12))]
+        );
+        // in a side table too
+        scan.parts = vec![info(0, 4)];
+        scan.side.insert("s".into(), vec![info(0, 4), info(3, 4)]);
+        assert_eq!(ranges(scan.overlaps()), [((0, 4), (3, 4))]);
+    }
+
+    #[test]
+    fn part_names_are_exact() {
+        assert_eq!(parse_part_name(&part_name(0, 12)), Some((0, 12)));
+        let big = part_name(7, 10_000_000_000_000);
+        assert_eq!(parse_part_name(&big), Some((7, 10_000_000_000_000)));
+        for bad in [
+            "part-000000000000-000000000012 (1).parquet",
+            "part-000000000000-000000000012.parquet.parquet",
+            "part-0-12.parquet",
+            "part-000000000012-000000000012.parquet",
+            "part-+00000000000-000000000012.parquet",
+            "part-000000000000-000000000012-copy.parquet",
+        ] {
+            assert_eq!(parse_part_name(bad), None, "{bad}");
+        }
     }
 
     #[test]

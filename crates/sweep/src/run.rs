@@ -109,7 +109,7 @@ pub enum RunError {
     },
     /// Without --resume, the directory already holds parts of this shard.
     #[error(
-        "{dir} already holds {parts} complete part file(s) with jobs of this shard; \
+        "{dir} already holds {parts} part file(s) with jobs of this shard; \
          pass --resume to continue that run, or choose another --out"
     )]
     Exists {
@@ -118,16 +118,34 @@ pub enum RunError {
         /// How many parts.
         parts: usize,
     },
-    /// A `.parquet` file that is not one of ours sits among the parts.
+    /// A `.parquet` file that is not one of the dataset's parts sits among them.
     #[error(
-        "{path} is not a part file of a stickslip dataset: readers of {dir}/*.parquet would read \
-         it as rows of this dataset. Move it out of the dataset directory"
+        "{path} is not a part file of this dataset ({why}): readers of {dir}/*.parquet would \
+         read it as rows of this dataset. Move it out of the dataset directory"
     )]
     Foreign {
         /// The directory.
         dir: PathBuf,
         /// The file.
         path: PathBuf,
+        /// Why it is not a part.
+        why: String,
+    },
+    /// Two parts of one table hold some of the same jobs (a part copied in from another
+    /// dataset of the same plan).
+    #[error(
+        "{first} (jobs {first_jobs}) and {second} (jobs {second_jobs}) hold the same jobs: \
+         readers would read their rows twice. Move one of them out of the dataset directory"
+    )]
+    Overlap {
+        /// One part.
+        first: PathBuf,
+        /// Its jobs, `a..b`.
+        first_jobs: String,
+        /// The other part.
+        second: PathBuf,
+        /// Its jobs.
+        second_jobs: String,
     },
     /// A worker thread could not be started.
     #[error("cannot start {threads} worker threads: {message}")]
@@ -161,8 +179,12 @@ pub struct RunSummary {
     pub out: PathBuf,
     /// Set when a stop request ended the run early: the jobs not computed.
     pub stopped: Option<Stopped>,
-    /// Corrupt part files moved aside (their jobs were computed again).
+    /// Corrupt part files of the shard moved aside (from, to, why); their jobs are computed
+    /// again.
     pub moved_aside: Vec<(PathBuf, PathBuf, String)>,
+    /// Main parts of the shard removed, with their side parts, because a side part was
+    /// missing or unreadable (path, what was missing); their jobs are computed again.
+    pub recomputed: Vec<(PathBuf, String)>,
 }
 
 /// The part of a shard a stopped run left to do.
@@ -272,10 +294,19 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary, RunError> {
     let _lock = lock_shard(dir, index, count, total)?;
 
     let scan = dataset::scan(dir)?;
-    if let Some(path) = scan.foreign.first() {
+    if let Some((path, why)) = scan.foreign.first() {
         return Err(RunError::Foreign {
             dir: dir.clone(),
             path: path.clone(),
+            why: why.clone(),
+        });
+    }
+    if let Some((a, b)) = scan.overlaps().first() {
+        return Err(RunError::Overlap {
+            first: a.path.clone(),
+            first_jobs: format!("{}..{}", a.start, a.end),
+            second: b.path.clone(),
+            second_jobs: format!("{}..{}", b.start, b.end),
         });
     }
     let every: Vec<&PartInfo> = scan
@@ -285,25 +316,46 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary, RunError> {
         .collect();
     check_compatible(plan, opts, &every)?;
     let in_range = |a: u64, b: u64| a < range.1 && b > range.0;
-    let mine: Vec<_> = scan
-        .parts
-        .iter()
+    let side_names: Vec<&str> = side.iter().map(|t| t.name).collect();
+    let (complete, incomplete) = scan.completeness(&side_names);
+    let mine: Vec<&PartInfo> = complete
+        .into_iter()
         .filter(|p| in_range(p.start, p.end))
         .collect();
-    if !opts.resume && !mine.is_empty() {
+    let incomplete: Vec<_> = incomplete
+        .into_iter()
+        .filter(|i| in_range(i.part.start, i.part.end))
+        .collect();
+    if !opts.resume && !(mine.is_empty() && incomplete.is_empty()) {
         return Err(RunError::Exists {
             dir: dir.clone(),
-            parts: mine.len(),
+            parts: mine.len() + incomplete.len(),
         });
     }
-    // Corrupt part files (truncated, overwritten): moved aside under a hidden name, so that
-    // readers of DIR/*.parquet are not broken by them; their jobs are computed again.
+    // Main parts of the shard lacking a side part: removed first (their rename was the
+    // commit, so a crash from here on leaves side parts without a main part, removed below
+    // or by the next resume), their jobs computed again.
+    let mut recomputed = Vec::new();
+    for i in &incomplete {
+        std::fs::remove_file(&i.part.path).map_err(|source| DatasetError::Io {
+            what: "cannot remove the incomplete part",
+            path: i.part.path.clone(),
+            source,
+        })?;
+        recomputed.push((i.part.path.clone(), i.why.clone()));
+    }
+    // Corrupt part files (truncated, overwritten) of the shard: moved aside under a hidden
+    // name, so that readers of DIR/*.parquet are not broken by them; their jobs are computed
+    // again.
     let mut moved_aside = Vec::new();
     for (path, why) in &scan.invalid {
         let name = path
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
+        if !dataset::parse_part_name(&name).is_some_and(|(a, b)| in_range(a, b)) {
+            continue;
+        }
         let aside = path.with_file_name(format!(".corrupt-{name}"));
         std::fs::rename(path, &aside).map_err(|source| DatasetError::Io {
             what: "cannot move the corrupt part aside",
@@ -312,7 +364,8 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary, RunError> {
         })?;
         moved_aside.push((path.clone(), aside, why.clone()));
     }
-    // Stray temporary files and orphaned side-table parts of this shard: a killed run's.
+    // Stray temporary files and orphaned side-table parts of this shard: a killed run's, and
+    // those of the incomplete main parts removed above.
     for t in &scan.temps {
         let start = t.file_name().and_then(|n| n.to_str()).and_then(|n| {
             n.strip_prefix(".tmp-part-")?
@@ -325,10 +378,11 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary, RunError> {
         }
     }
     for s in scan.side.values().flatten() {
-        let committed = scan
-            .parts
-            .iter()
-            .any(|p| p.start == s.start && p.end == s.end);
+        let committed = scan.parts.iter().any(|p| {
+            p.start == s.start
+                && p.end == s.end
+                && !incomplete.iter().any(|i| std::ptr::eq(i.part, p))
+        });
         if !committed && in_range(s.start, s.end) {
             let _ = std::fs::remove_file(&s.path);
         }
@@ -456,6 +510,7 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary, RunError> {
         out: dir.clone(),
         stopped,
         moved_aside,
+        recomputed,
     })
 }
 
@@ -560,6 +615,55 @@ mod tests {
         assert!(check_compatible(&plan, &opts, &[&unrecorded]).is_err());
         opts.allow_code_change = true;
         assert!(check_compatible(&plan, &opts, &[&other, &unrecorded]).is_ok());
+    }
+
+    #[test]
+    fn r1_a_main_part_without_a_readable_side_part_is_computed_again() {
+        let dir = std::env::temp_dir().join(format!("stickslip-side-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let plan = Plan::from_str(
+            Path::new("toy.toml"),
+            "kind = \"toy\"\n[grid]\nkc1 = [1, 2, 3, 4]\n[toy]\ncopies = 2\n\
+             [output]\npart_rows = 2\n",
+        )
+        .unwrap();
+        let opts = RunOptions {
+            threads: Some(1),
+            ..RunOptions::new(dir.clone())
+        };
+        run(&plan, &opts).unwrap();
+        let resume = RunOptions {
+            resume: true,
+            ..opts
+        };
+        let main = dir.join(dataset::part_name(2, 4));
+        let side = dir.join("copies").join(dataset::part_name(2, 4));
+        let whole = |dir: &Path| {
+            let scan = dataset::scan(dir).unwrap();
+            let (complete, incomplete) = scan.completeness(&["copies"]);
+            let side: u64 = scan.side["copies"].iter().map(|p| p.rows).sum();
+            (complete.len(), incomplete.len(), side)
+        };
+        assert_eq!(whole(&dir), (2, 0, 8));
+        // deleted
+        std::fs::remove_file(&side).unwrap();
+        assert_eq!(whole(&dir), (1, 1, 4));
+        let s = run(&plan, &resume).unwrap();
+        assert_eq!((s.resumed, s.ran, s.recomputed.len()), (2, 2, 1), "{s:?}");
+        assert_eq!(s.recomputed[0].0, main);
+        assert!(s.recomputed[0].1.contains("is missing"), "{s:?}");
+        assert_eq!(whole(&dir), (2, 0, 8));
+        // unreadable
+        std::fs::write(&side, b"PAR1").unwrap();
+        let s = run(&plan, &resume).unwrap();
+        assert_eq!((s.resumed, s.ran), (2, 2), "{s:?}");
+        assert_eq!((s.recomputed.len(), s.moved_aside.len()), (1, 1), "{s:?}");
+        assert_eq!(s.moved_aside[0].0, side);
+        assert_eq!(whole(&dir), (2, 0, 8));
+        // nothing left to do
+        let s = run(&plan, &resume).unwrap();
+        assert_eq!((s.resumed, s.ran), (4, 0), "{s:?}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
