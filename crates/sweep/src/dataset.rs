@@ -317,10 +317,11 @@ impl Scan {
             let name = part_name(p.start, p.end);
             let mut lacks = Vec::new();
             for &t in side {
-                let found = self
-                    .side
-                    .get(t)
-                    .is_some_and(|v| v.iter().any(|s| (s.start, s.end) == (p.start, p.end)));
+                // side parts are sorted by (start, end)
+                let found = self.side.get(t).is_some_and(|v| {
+                    v.binary_search_by_key(&(p.start, p.end), |s| (s.start, s.end))
+                        .is_ok()
+                });
                 if found {
                     continue;
                 }

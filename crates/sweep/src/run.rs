@@ -326,7 +326,7 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary, RunError> {
         .into_iter()
         .filter(|i| in_range(i.part.start, i.part.end))
         .collect();
-    if !opts.resume && !(mine.is_empty() && incomplete.is_empty()) {
+    if !opts.resume && (!mine.is_empty() || !incomplete.is_empty()) {
         return Err(RunError::Exists {
             dir: dir.clone(),
             parts: mine.len() + incomplete.len(),
@@ -377,13 +377,18 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> Result<RunSummary, RunError> {
             let _ = std::fs::remove_file(t);
         }
     }
+    let removed: std::collections::BTreeSet<(u64, u64)> = incomplete
+        .iter()
+        .map(|i| (i.part.start, i.part.end))
+        .collect();
+    let committed: std::collections::BTreeSet<(u64, u64)> = scan
+        .parts
+        .iter()
+        .map(|p| (p.start, p.end))
+        .filter(|r| !removed.contains(r))
+        .collect();
     for s in scan.side.values().flatten() {
-        let committed = scan.parts.iter().any(|p| {
-            p.start == s.start
-                && p.end == s.end
-                && !incomplete.iter().any(|i| std::ptr::eq(i.part, p))
-        });
-        if !committed && in_range(s.start, s.end) {
+        if !committed.contains(&(s.start, s.end)) && in_range(s.start, s.end) {
             let _ = std::fs::remove_file(&s.path);
         }
     }
