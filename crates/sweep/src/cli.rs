@@ -88,7 +88,8 @@ pub enum Command {
         /// Also print the config text stored in the dataset.
         #[arg(long)]
         config: bool,
-        /// Exit with 1 unless every job of the grid is present.
+        /// Exit with 1 unless every job of the grid is present and every `*.parquet` file is
+        /// a readable part of the dataset (no copies, strays, overlapping or incomplete parts).
         #[arg(long)]
         require_complete: bool,
     },
