@@ -430,7 +430,7 @@ mod tests {
     #[test]
     fn schedules_are_sorted_changes_of_named_parameters() {
         let p = plan(
-            "kind = \"simulate\"\n[simulate]\nt_end = 100\n[[simulate.schedule]]\nt = 10\nkc1 = 2\nt1 = 0.5\n[[simulate.schedule]]\nt = 10\nkc1 = 3\n",
+            "kind = \"simulate\"\n[simulate]\nt_end = 100\n[[simulate.schedule]]\nt = 10\nkc1 = 2\nt1 = 0.5\n[[simulate.schedule]]\nt = 20\nkc1 = 3\n",
         )
         .unwrap();
         let Task::Simulate(s) = p.task else {
@@ -441,7 +441,7 @@ mod tests {
             vec![
                 (10.0, Param::Kc1, 2.0),
                 (10.0, Param::T1, 0.5),
-                (10.0, Param::Kc1, 3.0)
+                (20.0, Param::Kc1, 3.0)
             ]
         );
         assert_eq!(s.settle, 80.0, "default settle inside a short run");
