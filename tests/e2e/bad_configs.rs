@@ -270,6 +270,13 @@ fn bad_configs_exit_2_naming_the_line() {
             "output.part_seconds",
             "<= 1e9",
         ),
+        // a key given twice: the parser's message names it
+        (
+            "kind = \"eigen\"\n[params]\nkc1 = 1\nkc1 = 2\n",
+            4,
+            "<toml>",
+            "duplicate key `kc1`",
+        ),
         // two changes at one time (the later one silently won)
         (
             "kind = \"simulate\"\n[simulate]\nt_end = 40\n[[simulate.schedule]]\nt = 10\nkc1 = 1\n[[simulate.schedule]]\nt = 10\nkc1 = 2\n",

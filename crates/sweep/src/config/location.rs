@@ -109,7 +109,15 @@ impl Ctx<'_> {
     pub(crate) fn deserialize<T: serde::de::DeserializeOwned>(&self) -> Result<T, ConfigError> {
         let de = toml::de::Deserializer::parse(self.text).map_err(|e| {
             let span = e.span().unwrap_or(0..0);
-            self.err(span, "<toml>", plain_types(e.message().trim()))
+            let mut message = plain_types(e.message().trim());
+            // the parser names no key: the text at its span is the key given twice
+            if message.contains("duplicate key")
+                && let Some(key) = self.text.get(span.clone()).map(str::trim)
+                && !key.is_empty()
+            {
+                message = format!("{message} `{key}` (each key once per table)");
+            }
+            self.err(span, "<toml>", message)
         })?;
         serde_path_to_error::deserialize(de).map_err(|e| {
             let path = key_path(e.path());
@@ -143,8 +151,16 @@ fn key_path(path: &serde_path_to_error::Path) -> String {
     if out.is_empty() { "<toml>".into() } else { out }
 }
 
-/// serde's Rust type names in a TOML error, in words.
+/// serde's Rust type names in a TOML error, in words (`struct RawParams`, the name of a raw
+/// config struct, is a table).
 fn plain_types(message: &str) -> String {
+    let mut message = message.to_string();
+    while let Some(at) = message.find("struct Raw") {
+        let end = message[at + 7..]
+            .find(|c: char| !c.is_alphanumeric() && c != '_')
+            .map_or(message.len(), |k| at + 7 + k);
+        message.replace_range(at..end, "a table");
+    }
     message
         .replace("expected f64", "expected a number")
         .replace("expected i64", "expected an integer")
