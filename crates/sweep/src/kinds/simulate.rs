@@ -463,6 +463,12 @@ impl Settings {
     }
 }
 
+/// From this many samples per job `stickslip plan` says what a job's time series holds in
+/// memory.
+const SAMPLES_MEMORY_NOTE: u64 = 1_000_000;
+/// Peak memory per time-series sample of a running job (samples, rows, Arrow buffers).
+const BYTES_PER_SAMPLE: f64 = 71.0;
+
 impl Kind for Settings {
     const NAME: &'static str = "simulate";
     const SECTIONS: &'static [&'static str] = &["simulate"];
@@ -530,10 +536,20 @@ impl Kind for Settings {
             Some(h) => {
                 // the sample at t_end counts where k·h rounds a few ulps past it
                 let per = (self.t_end / h * (1.0 + 16.0 * f64::EPSILON)).floor() as u64 + 1;
-                vec![format!(
+                let mut notes = vec![format!(
                     "time series: ~{per} samples per job, ~{} in all",
-                    per * jobs
-                )]
+                    per.saturating_mul(jobs)
+                )];
+                // a job's samples stay in memory until its rows are written: about 71 bytes
+                // each (measured: 1.42 GB peak for 2e7 samples in one job)
+                if per >= SAMPLES_MEMORY_NOTE {
+                    let mb = per as f64 * BYTES_PER_SAMPLE / 1e6;
+                    notes.push(format!(
+                        "a running job holds its time series in memory until it is written: \
+                         about {mb:.0} MB per job, times the threads (--threads)"
+                    ));
+                }
+                notes
             }
             None => Vec::new(),
         }
@@ -610,4 +626,29 @@ fn segment_settle_fits(
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A long, finely sampled time series is held in memory by its job until written (1.42 GB
+    /// peak for 2e7 samples in one job): `plan` says how much.
+    #[test]
+    fn plan_notes_say_what_a_long_time_series_holds_in_memory() {
+        let long = Settings {
+            t_end: 2000.0,
+            output_interval: Some(1e-4),
+            ..Settings::default()
+        };
+        let notes = long.plan_notes(3);
+        assert!(notes[0].contains("20000001 samples per job"), "{notes:?}");
+        assert!(notes[1].contains("1420 MB per job"), "{notes:?}");
+        let short = Settings {
+            t_end: 100.0,
+            output_interval: Some(0.1),
+            ..Settings::default()
+        };
+        assert_eq!(short.plan_notes(1).len(), 1);
+    }
 }
