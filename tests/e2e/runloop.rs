@@ -443,7 +443,7 @@ const SIDE_TABLES: &str = "kind = \"simulate\"\n[params]\nvb = 0.18\nt1 = 0.75\n
 /// exits 1 with --require-complete, `run --resume` removes it with its side parts and
 /// computes its jobs again, giving every table of an uninterrupted run.
 #[test]
-fn r1_a_corrupt_or_missing_side_part_makes_its_main_part_incomplete() {
+fn a_corrupt_or_missing_side_part_makes_its_main_part_incomplete() {
     let d = scratch("side-parts");
     let cfg = write_config(&d, "s.toml", SIDE_TABLES);
     let c = cfg.to_str().unwrap();
@@ -511,7 +511,7 @@ fn r1_a_corrupt_or_missing_side_part_makes_its_main_part_incomplete() {
 /// another dataset whose jobs overlap are reported by `status` (exit 1 with
 /// --require-complete) and refused by `run --resume` (exit 2), naming the files.
 #[test]
-fn r2_duplicated_and_overlapping_parts_are_reported_and_refused() {
+fn duplicated_and_overlapping_parts_are_reported_and_refused() {
     let d = scratch("duplicates");
     let cfg = root().join("configs/smoke/eigen.toml");
     let c = cfg.to_str().unwrap();
@@ -565,7 +565,7 @@ fn r2_duplicated_and_overlapping_parts_are_reported_and_refused() {
 /// `status` of one shard of 10^5 (and of 10^15) over 10^9 jobs: a few lines, the missing
 /// shards as SLURM index ranges, in well under a second's work per shard count.
 #[test]
-fn r3_status_output_does_not_grow_with_the_shard_count() {
+fn status_output_does_not_grow_with_the_shard_count() {
     let d = scratch("many-shards");
     let cfg = write_config(
         &d,

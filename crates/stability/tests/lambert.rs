@@ -167,10 +167,10 @@ fn tolerances_newton_cannot_meet_or_too_loose_are_refused() {
             ..Options::default()
         };
         let sp = rightmost_roots(&dde, &opts).unwrap();
-        // x' = −x(t − 1): the rightmost pair is W_0(−1) = −0.3181 ± 1.3372i
-        assert!(
-            (sp.roots[0].value.re + 0.318_131_505_204_764).abs() < 1e-4,
-            "{tol}: {sp:?}"
-        );
+        // x' = −x(t − 1): the rightmost pair is W_0(−1) = −0.3181 ± 1.3372i, Newton-refined
+        // to the tolerance or better
+        let w0 = Complex64::new(-0.318_131_505_204_764, 1.337_235_701_430_689);
+        let err = (sp.roots[0].value - w0).norm();
+        assert!(err <= 10.0 * tol, "{tol}: {err:e} {sp:?}");
     }
 }

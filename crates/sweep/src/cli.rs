@@ -424,7 +424,7 @@ const SHARD_LINES: usize = 20;
 fn print_shards(config: &str, dir: &Path, total: u64, n: u64, covered: &[(u64, u64)]) {
     let cov = dataset::shard_coverage(total, n, covered);
     out!("shards of {n}:");
-    if n <= SHARD_LINES as u64 {
+    let runs = if n <= SHARD_LINES as u64 {
         // few shards: each on its line
         for i in 0..n {
             let r = shard_range(total, i, n);
@@ -437,8 +437,6 @@ fn print_shards(config: &str, dir: &Path, total: u64, n: u64, covered: &[(u64, u
                 r.1 - r.0
             );
         }
-    }
-    let runs = if n <= SHARD_LINES as u64 {
         &[][..]
     } else {
         &cov.runs[..]

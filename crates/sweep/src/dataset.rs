@@ -473,7 +473,7 @@ pub struct ShardCoverage {
 /// ranges, in time proportional to the number of ranges (not to `count`).
 pub fn shard_coverage(total: u64, count: u64, covered: &[(u64, u64)]) -> ShardCoverage {
     let count = count.max(1);
-    let at = |i: u64| ((total as u128 * i as u128) / count as u128) as u64;
+    let at = |i: u64| crate::grid::shard_start(total, i, count);
     let mut prefix = Vec::with_capacity(covered.len() + 1);
     prefix.push(0u64);
     for &(a, b) in covered {
@@ -551,7 +551,7 @@ pub fn next_shard_with_jobs(total: u64, count: u64, i: u64) -> Option<u64> {
     if i >= count {
         return None;
     }
-    let start = ((total as u128 * i as u128) / count.max(1) as u128) as u64;
+    let start = crate::grid::shard_start(total, i, count);
     (start < total).then(|| shard_of(total, count, start))
 }
 
@@ -1166,7 +1166,7 @@ mod tests {
     }
 
     #[test]
-    fn r2_overlapping_parts_are_paired() {
+    fn overlapping_parts_are_paired() {
         let ranges = |pairs: Vec<(&PartInfo, &PartInfo)>| -> Vec<_> {
             pairs
                 .iter()

@@ -143,8 +143,16 @@ impl Grid {
 /// The job range `[start, end)` of shard `index` of `count` over `total` jobs: contiguous,
 /// disjoint, covering `0..total`, sizes differing by at most one.
 pub fn shard_range(total: u64, index: u64, count: u64) -> (u64, u64) {
-    let at = |i: u64| ((total as u128 * i as u128) / count as u128) as u64;
-    (at(index), at(index + 1))
+    (
+        shard_start(total, index, count),
+        shard_start(total, index + 1, count),
+    )
+}
+
+/// The first job of shard `index` of `count` over `total` jobs, `⌊total · index / count⌋`
+/// (`total` for `index = count`).
+pub fn shard_start(total: u64, index: u64, count: u64) -> u64 {
+    ((total as u128 * index as u128) / count.max(1) as u128) as u64
 }
 
 #[cfg(test)]

@@ -628,7 +628,7 @@ mod tests {
     }
 
     #[test]
-    fn r1_a_main_part_without_a_readable_side_part_is_computed_again() {
+    fn a_main_part_without_a_readable_side_part_is_computed_again() {
         let dir = std::env::temp_dir().join(format!("stickslip-side-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let plan = Plan::from_str(
