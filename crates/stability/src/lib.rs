@@ -48,6 +48,7 @@ mod crossing;
 mod fast_route;
 pub mod generator;
 mod hqr;
+mod reach;
 mod spectrum;
 
 pub use crossing::{

@@ -19,7 +19,12 @@
 //!    eigenvalue it came from is within `settle_tol·max(1, |s|)` of its Newton limit: the
 //!    discretisation has converged there) or
 //!    two consecutive resolutions give the same refined roots (to `tol·max(1, |s|)`) and the
-//!    same unstable count. The result reports the last `N`. Because every reported root is
+//!    same unstable count; and no root right of the last reported one is missing: where the
+//!    bound of [`crate::reach`] lets such a root lie outside the resolved disc, the argument
+//!    principle counts the roots there, and a count above the reported ones asks for the `N`
+//!    whose disc reaches the bound (for a line just right of the rightmost root instead where
+//!    that `N` exceeds `max_nodes`; no check where it does for both, or where the count
+//!    exceeds its budget). The result reports the last `N`. Because every reported root is
 //!    Newton-refined, its accuracy is that of Newton (≈ machine precision times its
 //!    condition), not that of the discretisation; `N` only has to be large enough for no
 //!    rightmost root to be missing. At `max_nodes` the resolved prefix of the roots is kept,
@@ -34,6 +39,7 @@
 use crate::StabilityError;
 use crate::fast_route::FastRoute;
 use crate::generator::{Discretisation, GeneratorScratch, generator_dim};
+use crate::reach::RootReach;
 use dde::{Complex64, LinearDde, Status, complex_det, complex_det_and_derivative};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{self, ComputeEigenvectors};
@@ -692,6 +698,7 @@ pub fn rightmost_roots_with(
     let mut n = opts.min_nodes;
     let mut prev_unstable = 0;
     ws.prev.clear();
+    let mut reach: Option<Option<RootReach>> = None;
     loop {
         ws.evaluate(dde, n, opts, out)?;
         let tau = dde.tau_max();
@@ -711,7 +718,25 @@ pub fn rightmost_roots_with(
             && out.roots.iter().all(resolved)
             && same_roots(&ws.prev, out, prev_unstable, opts.tol);
         if settled || agree {
-            return Ok(());
+            // a coarse N can settle on the roots it sees and miss a pair at a higher frequency
+            // further right (t1 = 9.35: N = 8 reported −0.0340 ± 0.625i where the rightmost
+            // pair is −0.0331 ± 1.237i, |s| τ = 11.6): where a root right of the reported
+            // ones may lie beyond the resolved disc ([`RootReach`]), the argument principle
+            // counts them, and a root counted there asks for the N whose disc reaches them all
+            let needed = reach
+                .get_or_insert_with(|| RootReach::new(dde))
+                .as_ref()
+                .and_then(|reach| unresolved_reach(dde, out, reach, opts, n));
+            match needed {
+                None => return Ok(()),
+                Some(m) => {
+                    ws.prev.clear();
+                    ws.prev.extend_from_slice(&out.roots);
+                    prev_unstable = out.n_unstable;
+                    n = m.max(n + n.div_ceil(2)).min(opts.max_nodes);
+                    continue;
+                }
+            }
         }
         if n >= opts.max_nodes {
             // keep the resolved prefix; fail only if not even the rightmost root is resolved
@@ -745,6 +770,52 @@ pub fn rightmost_roots_with(
         prev_unstable = out.n_unstable;
         n = (n + n.div_ceil(2)).min(opts.max_nodes);
     }
+}
+
+/// Evaluations of `det Δ` the root count of [`unresolved_reach`] may spend (about a
+/// millisecond); beyond it the count is not made.
+const COUNT_BUDGET: usize = 20_000;
+
+/// The `N` whose resolved disc reaches every root right of the reported ones, if such a root
+/// may lie outside the disc of `n` ([`RootReach`]) and the argument principle counts roots
+/// there other than the reported ones; `None` when the reported roots are complete. The line
+/// is put just left of the last reported root (which certifies them all), or, where the
+/// bound for that line asks more than `max_nodes`, just left of the rightmost one. No check
+/// is made where the bound, the count (beyond [`COUNT_BUDGET`]) or that `N` is out of reach.
+fn unresolved_reach(
+    dde: &LinearDde,
+    out: &Spectrum,
+    reach: &RootReach,
+    opts: &Options,
+    n: usize,
+) -> Option<usize> {
+    let tau = dde.tau_max();
+    let disc = opts.resolution * n as f64 / tau;
+    let anchors = [out.roots.last()?, out.roots.first()?];
+    for anchor in anchors {
+        // the line just left of the anchor, which is divided out of the count with the other
+        // reported roots right of it
+        let c = anchor.value.re - 1e-6 * anchor.value.norm().max(1.0);
+        // 5 % for the rounding of the eigenvectors behind the bound
+        let radius = 1.05 * reach.beyond(c, disc / 1.05)?;
+        let m = (radius * tau / opts.resolution).ceil();
+        if m.is_nan() || m > opts.max_nodes as f64 {
+            continue;
+        }
+        // the roots right of the line other than the reported ones
+        let reported: Vec<Complex64> = out
+            .roots
+            .iter()
+            .map(|r| r.value)
+            .filter(|s| s.re >= anchor.value.re)
+            .collect();
+        let Some(others) = reach.count_others(dde, (c, radius), radius, COUNT_BUDGET, &reported)
+        else {
+            continue;
+        };
+        return (others > 0).then_some(m as usize);
+    }
+    None
 }
 
 /// All eigenvalues of a dense real matrix with the chosen solver (`Auto` as in [`Options`]).

@@ -221,6 +221,68 @@ mod tests {
         }
     }
 
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(
+            if std::env::var_os("STICKSLIP_SLOW").is_some() { 400 } else { 24 }
+        ))]
+        /// Long delays, t1 ∈ [4, 10], where the coarse levels resolve only |s| ≤ N / t1 and a
+        /// rightmost pair at a higher frequency can lie beyond that disc: the two reported
+        /// roots and the unstable count agree with the independent route at N = 64.
+        #[test]
+        fn rightmost_roots_agree_at_long_delays(p in params_strategy(), t1 in 4.0..10.0f64) {
+            let p = Params { t1, ..p };
+            let ps = point_stability(&p, &SpectralOptions::default()).unwrap();
+            let ind = independent_roots(&p, 64.max(2 * ps.nodes + 16));
+            prop_assert!(ind.len() >= 2);
+            for (k, r) in ps.roots.iter().take(2).enumerate() {
+                prop_assert!((r - ind[k]).norm() <= 1e-9 * r.norm().max(1.0),
+                    "root {k}: ours {r}, independent {}; N = {}; {ind:?}", ind[k], ps.nodes);
+            }
+            let unstable: usize = ind.iter().filter(|q| q.re > 0.0)
+                .map(|q| if q.im == 0.0 { 1 } else { 2 }).sum();
+            prop_assert_eq!(ps.n_unstable, unstable);
+        }
+    }
+
+    /// A random point of the sweep box with t1 = 9.35 whose rightmost pair, −0.0331 ±
+    /// 1.2366i, lies outside the disc the first level (N = 8) resolves, |s| t1 ≤ 8: that level
+    /// settles on −0.0340 ± 0.6251i, and only the check that no root right of it lies beyond
+    /// the disc (argument principle) finds the pair. The independent route (a full generator
+    /// at N = 80, Newton on eq. (12)) gives the roots.
+    #[test]
+    fn a_rightmost_pair_beyond_the_coarse_disc_is_found() {
+        let p = Params {
+            kc1: 6.741648164267271,
+            t1: 9.347376663775245,
+            vb: 0.07194970513439065,
+            n0: 2.9774214618319386,
+            xi: 0.10372078494859466,
+            sigma0: 499.60770843546345,
+            sigma1: 0.0,
+            sigma2: 0.6397905574684127,
+            mu_s: 0.6038766423215287,
+            mu_k: 0.27992811747894736,
+            vs: 0.013241978103232466,
+        };
+        let ind = independent_roots(&p, 80);
+        assert!((ind[0].re + 0.0331).abs() < 1e-4 && (ind[0].im - 1.2366).abs() < 1e-4);
+        let ps = point_stability(&p, &SpectralOptions::default()).unwrap();
+        for (k, r) in ps.roots.iter().take(2).enumerate() {
+            assert!(
+                (r - ind[k]).norm() <= 1e-9,
+                "root {k}: {r} against {}",
+                ind[k]
+            );
+        }
+        // the coarse level alone sees the slower pair first
+        let coarse = SpectralOptions {
+            nodes: Some(8),
+            ..SpectralOptions::default()
+        };
+        let c = point_stability(&p, &coarse).unwrap();
+        assert!((c.roots[0].im - 0.6251).abs() < 1e-3, "{c:?}");
+    }
+
     /// A random point of the sweep box with a long delay, whose third root pair lies just
     /// right of the axis (2.8e-5 + 0.9956i): the coarsest level (N = 8) puts its eigenvalue
     /// at −3.0e-5 + 0.9955i, left of the axis, and the count must still include it. The
