@@ -317,8 +317,9 @@ pub struct OrbitSummary {
     pub trivial_defect: f64,
     /// Mesh intervals.
     pub intervals: usize,
-    /// Special point detected since the previous point (`fold`, `period_doubling`, `torus`).
-    pub special: Option<&'static str>,
+    /// Special points detected since the previous point (`fold`, `period_doubling`, `torus`;
+    /// several in one step joined by commas in the order found, e.g. `fold,period_doubling`).
+    pub special: Option<String>,
 }
 
 /// A branch from one Hopf point.
@@ -556,12 +557,25 @@ pub fn hopf_start(
     })
 }
 
+/// The kinds of the special points detected between point `i − 1` and point `i` (a Hopf
+/// arrival at the end of the branch is not one of them), joined by commas.
+fn special_kinds(branch: &periodic::Branch, i: usize) -> Option<String> {
+    let kinds: Vec<&str> = branch
+        .special
+        .iter()
+        .filter(|sp| sp.after + 1 == i && sp.kind != periodic::SpecialKind::Hopf)
+        .map(|sp| sp.kind.as_str())
+        .collect();
+    (!kinds.is_empty()).then(|| kinds.join(","))
+}
+
 /// Summaries of the points of a computed branch.
 pub fn summarise(problem: &LuGrePeriodic, branch: &periodic::Branch) -> Vec<OrbitSummary> {
     branch
         .points
         .iter()
-        .map(|pt| {
+        .enumerate()
+        .map(|(i, pt)| {
             let o = &pt.orbit;
             let (x_min, x_max) = o.extrema(0);
             let (u_min, u_max) = o.extrema(1);
@@ -584,7 +598,7 @@ pub fn summarise(problem: &LuGrePeriodic, branch: &periodic::Branch) -> Vec<Orbi
                 stable: pt.floquet.is_some() && n_unstable == 0,
                 trivial_defect,
                 intervals: o.mesh.intervals(),
-                special: pt.special.map(|k| k.as_str()),
+                special: special_kinds(branch, i),
             }
         })
         .collect()
@@ -645,4 +659,49 @@ pub fn periodic_orbit_branches(
         });
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod special_tests {
+    use super::*;
+    use periodic::{Branch, EndReason, SpecialKind, SpecialPoint, Stats};
+
+    fn special(kind: SpecialKind, after: usize) -> SpecialPoint {
+        SpecialPoint {
+            kind,
+            after,
+            param: 0.1,
+            period: 5.0,
+            orbit: None,
+            multiplier: Complex64::new(-1.0, 0.0),
+            refined: true,
+            residual: 0.0,
+        }
+    }
+
+    #[test]
+    fn special_points_of_one_step_are_all_named() {
+        let branch = Branch {
+            points: Vec::new(),
+            special: vec![
+                special(SpecialKind::PeriodDoubling, 2),
+                special(SpecialKind::Fold, 6),
+                special(SpecialKind::PeriodDoubling, 6),
+                special(SpecialKind::Hopf, 9),
+            ],
+            end: EndReason::Hopf { param: 0.2 },
+            stats: Stats::default(),
+        };
+        assert_eq!(
+            special_kinds(&branch, 3).as_deref(),
+            Some("period_doubling")
+        );
+        assert_eq!(
+            special_kinds(&branch, 7).as_deref(),
+            Some("fold,period_doubling")
+        );
+        // a Hopf arrival lies beyond the last point and is not a point's special
+        assert_eq!(special_kinds(&branch, 10), None);
+        assert_eq!(special_kinds(&branch, 6), None);
+    }
 }

@@ -333,8 +333,8 @@ impl Settings {
         for (i, s) in br.points.iter().enumerate() {
             let last = i + 1 == n;
             let finite = |x: f64| x.is_finite().then_some(x);
-            let special = match s.special {
-                Some(k) => Some(k.to_string()),
+            let special = match &s.special {
+                Some(k) => Some(k.clone()),
                 None if last && ends_at_hopf => Some("hopf".to_string()),
                 None => None,
             };
@@ -727,9 +727,11 @@ mod tests {
         // Hopf point
         assert_eq!(last.cells.end.as_deref(), Some("hopf"));
         assert_eq!(last.cells.special.as_deref(), Some("hopf"));
+        // several special points of one step share a row's `special`, comma-separated
         let specials: Vec<&str> = rows
             .iter()
             .filter_map(|r| r.cells.special.as_deref())
+            .flat_map(|k| k.split(','))
             .collect();
         assert!(specials.contains(&"period_doubling"), "{specials:?}");
         assert!(bif.is_some_and(|(_, b)| b.len() == specials.len()), "{specials:?}");
