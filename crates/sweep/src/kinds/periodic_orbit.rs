@@ -12,7 +12,8 @@ use crate::config::{ConfigError, KindCx, quoted};
 use crate::plot::FigureFn;
 use crate::table::{Head, Output, SideTable, TableSpec};
 use model::periodic_orbit::{
-    LuGreBranch, PeriodicOrbitError, PeriodicOrbitOptions, Start, periodic_orbit_branches,
+    LuGreBranch, OrbitSummary, PeriodicOrbitError, PeriodicOrbitOptions, Start,
+    TRIVIAL_DEFECT_MAX, periodic_orbit_branches,
 };
 use model::{Param, Params};
 use serde::Deserialize;
@@ -338,10 +339,11 @@ impl Settings {
                 None if last && ends_at_hopf => Some("hopf".to_string()),
                 None => None,
             };
-            let message = if last {
-                end_message(&br.branch.end, self.param)
-            } else {
-                String::new()
+            let (n_unstable, stable, unresolved) = stability_cells(s);
+            let message = match (last, unresolved) {
+                (true, Some(u)) => format!("{u}; {}", end_message(&br.branch.end, self.param)),
+                (true, None) => end_message(&br.branch.end, self.param),
+                (false, u) => u.unwrap_or_default(),
             };
             out.push(
                 &at(s.param),
@@ -362,8 +364,8 @@ impl Settings {
                     mu_re: finite(s.mu.re),
                     mu_im: finite(s.mu.im),
                     mu_abs: finite(s.mu.norm()),
-                    n_unstable: s.mu.re.is_finite().then_some(s.n_unstable as u32),
-                    stable: Some(s.stable),
+                    n_unstable,
+                    stable,
                     trivial_defect: finite(s.trivial_defect),
                     intervals: Some(s.intervals as u32),
                     special,
@@ -419,6 +421,24 @@ impl Settings {
 }
 
 /// Why a branch ended, in words.
+/// `n_unstable` and `stable` of a row, and the message where the multipliers do not decide:
+/// not computed (both null), or a trivial multiplier further than [`TRIVIAL_DEFECT_MAX`]
+/// from 1 (both null, and a message that says so).
+fn stability_cells(s: &OrbitSummary) -> (Option<u32>, Option<bool>, Option<String>) {
+    if !s.mu.re.is_finite() {
+        return (None, None, None);
+    }
+    if s.trivial_defect.is_nan() || s.trivial_defect > TRIVIAL_DEFECT_MAX {
+        let msg = format!(
+            "stability unknown: the trivial Floquet multiplier is {:.3e} from 1 (above \
+             {TRIVIAL_DEFECT_MAX}); raise intervals or lower mesh_tol",
+            s.trivial_defect
+        );
+        return (None, None, Some(msg));
+    }
+    (Some(s.n_unstable as u32), Some(s.stable), None)
+}
+
 fn end_message(end: &periodic::EndReason, param: Param) -> String {
     use periodic::EndReason::*;
     match end {
@@ -735,6 +755,32 @@ mod tests {
             .collect();
         assert!(specials.contains(&"period_doubling"), "{specials:?}");
         assert!(bif.is_some_and(|(_, b)| b.len() == specials.len()), "{specials:?}");
+    }
+
+    #[test]
+    fn stability_is_unknown_where_the_trivial_multiplier_is_off() {
+        let summary = |defect: f64, mu: f64| OrbitSummary {
+            param: 0.1,
+            period: 6.0,
+            amplitude: 0.2,
+            x_max: 0.5,
+            x_min: 0.1,
+            u_max: 0.3,
+            u_min: -0.3,
+            stick: true,
+            mu: dde::Complex64::new(mu, 0.0),
+            n_unstable: 0,
+            stable: true,
+            trivial_defect: defect,
+            intervals: 80,
+            special: None,
+        };
+        assert_eq!(stability_cells(&summary(1e-6, 0.4)), (Some(0), Some(true), None));
+        assert_eq!(stability_cells(&summary(0.1, 0.4)), (Some(0), Some(true), None));
+        let (n, st, msg) = stability_cells(&summary(185.0, 0.4));
+        assert_eq!((n, st), (None, None));
+        assert!(msg.is_some_and(|m| m.contains("1.850e2") && m.contains("intervals")));
+        assert_eq!(stability_cells(&summary(f64::NAN, f64::NAN)), (None, None, None));
     }
 
     #[test]
