@@ -12,9 +12,12 @@
 //! cost the consumer thread as much as the Parquet encoding).
 //!
 //! With [`Options::consumer_computes`] (for kinds whose jobs take micro- to milliseconds) the
-//! consumer is one of the `threads`: it runs chunks itself whenever no output is ready to
-//! write, beside `threads − 1` workers. A run then keeps exactly `threads` cores busy — the
-//! writer does not take a core's share from the workers — and one thread is a sequential run.
+//! consumer is one of the `threads`: whenever no output is ready to write it has a chunk run,
+//! beside `threads − 1` workers, and waits for it. A run then keeps exactly `threads` cores
+//! busy — the writer does not take a core's share from the workers — and one thread is a
+//! sequential run. The consumer's chunks run on a thread of their own (the consumer is idle
+//! meanwhile), so that a stop is answered within the grace period even when one of those jobs
+//! turns out to be long.
 //!
 //! A stop request (a signal) ends the hand-out of new positions. The consumer then keeps
 //! receiving the outputs of the jobs already started, for at most `grace`, and returns how far
@@ -174,7 +177,8 @@ where
     };
     let shared = Arc::new(Shared {
         state: Mutex::new((0, 0)),
-        delivered_chunks: (0..workers).map(|_| Mutex::new(Vec::new())).collect(),
+        // one list per worker, and one for the thread of the consumer's chunks
+        delivered_chunks: (0..=workers).map(|_| Mutex::new(Vec::new())).collect(),
         moved: Condvar::new(),
         quit: AtomicBool::new(false),
     });
@@ -205,11 +209,50 @@ where
         }
     }
     drop(tx);
-    let own = opts.consumer_computes.then_some(OwnChunks {
-        compute: &*compute,
-        chunk,
-        lookahead,
-    });
+    // the thread that runs the consumer's chunks: a start position in, the outputs back
+    let mut own = None;
+    if opts.consumer_computes {
+        let (request, requests) = channel::<u64>();
+        let (replies, reply) = channel::<Result<Vec<T>, u64>>();
+        let (sh, positions, compute, stop) = (
+            shared.clone(),
+            positions.clone(),
+            compute.clone(),
+            stop.clone(),
+        );
+        let spawned = std::thread::Builder::new()
+            .name("stickslip-worker-own".into())
+            .spawn(move || {
+                while let Ok(start) = requests.recv() {
+                    // the outputs this thread made and the consumer has written are dropped here
+                    let done = sh.delivered_chunks[workers]
+                        .lock()
+                        .map(|mut d| std::mem::take(&mut *d));
+                    drop(done);
+                    let outs = run_chunk(&positions, &*compute, start, chunk, Some(&stop));
+                    if replies.send(outs).is_err() {
+                        return;
+                    }
+                }
+            });
+        match spawned {
+            Ok(h) => handles.push(h),
+            Err(source) => {
+                give_up(&shared);
+                return Err(OrderedError::Spawn {
+                    index: workers,
+                    source,
+                });
+            }
+        }
+        own = Some(OwnChunks {
+            request,
+            reply,
+            index: workers,
+            chunk,
+            lookahead,
+        });
+    }
     let result = consume(jobs, opts.grace, stop, &shared, &rx, own, sink);
     give_up(&shared);
     if matches!(result, Ok(Outcome::Complete)) {
@@ -218,9 +261,12 @@ where
     result
 }
 
-/// What the consumer needs to run chunks itself.
-struct OwnChunks<'a, T> {
-    compute: &'a (dyn Fn(u64) -> T + Send + Sync),
+/// The consumer's line to the thread that runs its chunks.
+struct OwnChunks<T> {
+    request: Sender<u64>,
+    reply: Receiver<Result<Vec<T>, u64>>,
+    /// Its list in [`Shared::delivered_chunks`].
+    index: usize,
     chunk: u64,
     lookahead: u64,
 }
@@ -341,7 +387,7 @@ fn consume<T, E>(
     stop: &AtomicBool,
     shared: &Shared<T>,
     rx: &Receiver<Message<T>>,
-    own: Option<OwnChunks<'_, T>>,
+    own: Option<OwnChunks<T>>,
     sink: &mut dyn FnMut(u64, &T) -> Result<(), E>,
 ) -> Result<Outcome, OrderedError<E>> {
     let total = jobs.len();
@@ -378,16 +424,40 @@ fn consume<T, E>(
                     try_take(shared, stop, total, o.chunk, o.lookahead).map(|s| (o, s))
                 });
                 if let Some((o, start)) = start {
-                    // the consumer stops between jobs: no chunk of its own outlasts the grace
-                    match run_chunk(jobs, o.compute, start, o.chunk, Some(stop)) {
-                        Ok(outs) => {
+                    // the chunk stops between jobs once a stop is requested, and the consumer
+                    // waits for it no longer than the grace period (a long job is abandoned
+                    // like a worker's)
+                    let reply = if o.request.send(start).is_ok() {
+                        loop {
+                            match o.reply.recv_timeout(poll) {
+                                Ok(r) => break Some(r),
+                                Err(RecvTimeoutError::Timeout) => {
+                                    if deadline.is_none() && stop.load(Ordering::SeqCst) {
+                                        deadline = Some(Instant::now() + grace);
+                                    }
+                                    if deadline.is_some_and(|d| Instant::now() >= d) {
+                                        break None;
+                                    }
+                                }
+                                Err(RecvTimeoutError::Disconnected) => {
+                                    break Some(Err(jobs.id(start)));
+                                }
+                            }
+                        }
+                    } else {
+                        Some(Err(jobs.id(start)))
+                    };
+                    match reply {
+                        // the grace period is over: the check at the top of the loop ends it
+                        None => continue,
+                        Some(Ok(outs)) => {
                             let end = (start + o.chunk).min(total);
                             if start + (outs.len() as u64) < end {
                                 cut_at = Some(start + outs.len() as u64);
                             }
-                            Ok(Message::Done(start, outs, None))
+                            Ok(Message::Done(start, outs, Some(o.index)))
                         }
-                        Err(job_id) => Ok(Message::Panicked(job_id)),
+                        Some(Err(job_id)) => Ok(Message::Panicked(job_id)),
                     }
                 } else {
                     rx.recv_timeout(poll)
@@ -430,7 +500,7 @@ fn deliver<T, E>(
             sink(jobs.id(*delivered), v).map_err(OrderedError::Sink)?;
             *delivered += 1;
         }
-        // the consumer's own chunks are dropped here, the workers' by their workers
+        // each chunk goes back to the thread that made it, to be dropped there
         if let Some(Ok(mut d)) = origin.map(|w| shared.delivered_chunks[w].lock()) {
             d.push(outs);
         }
@@ -528,12 +598,15 @@ mod tests {
     }
 
     #[test]
-    fn a_consumer_that_computes_uses_one_thread_fewer_and_runs_chunks_itself() {
+    fn a_consumer_that_computes_uses_one_thread_fewer_and_has_chunks_run_for_it() {
         let jobs = Positions::new(&[(0, 300)]);
         let seen = Arc::new(Mutex::new(std::collections::HashSet::new()));
         let s2 = seen.clone();
         let compute: Arc<dyn Fn(u64) -> u64 + Send + Sync> = Arc::new(move |id| {
-            s2.lock().unwrap().insert(std::thread::current().id());
+            let t = std::thread::current();
+            s2.lock()
+                .unwrap()
+                .insert((t.id(), t.name().unwrap_or("").to_string()));
             std::thread::sleep(Duration::from_micros(100));
             id
         });
@@ -543,12 +616,56 @@ mod tests {
             let (got, out) = collect(&jobs, &computing(threads, 4, 32), compute.clone());
             assert_eq!((out, got.len()), (Outcome::Complete, 300));
             let threads_seen = seen.lock().unwrap().clone();
-            assert!(threads_seen.contains(&me), "the consumer ran jobs");
+            assert!(
+                threads_seen
+                    .iter()
+                    .any(|(_, n)| n == "stickslip-worker-own"),
+                "the consumer's chunks ran: {threads_seen:?}"
+            );
+            assert!(threads_seen.iter().all(|(id, _)| *id != me));
             assert!(
                 threads_seen.len() <= threads,
                 "{threads_seen:?} for {threads}"
             );
         }
+    }
+
+    #[test]
+    fn a_stop_is_answered_within_the_grace_while_a_long_job_of_the_consumers_runs() {
+        // one thread: every job runs on the consumer's behalf; job 5 takes 4 s, the stop
+        // comes during it, and the run must end after the grace period (0.2 s), not after
+        // the job
+        let jobs = Positions::new(&[(0, 20)]);
+        let stop = Arc::new(AtomicBool::new(false));
+        let s2 = stop.clone();
+        let compute: Arc<dyn Fn(u64) -> u64 + Send + Sync> = Arc::new(move |id| {
+            if id == 5 {
+                s2.store(true, Ordering::SeqCst);
+                std::thread::sleep(Duration::from_secs(4));
+            }
+            id
+        });
+        let mut got = Vec::new();
+        let mut sink = |id: u64, _v: &u64| -> Result<(), ()> {
+            got.push(id);
+            Ok(())
+        };
+        let o = Options {
+            grace: Duration::from_millis(200),
+            ..computing(1, 1, 4)
+        };
+        let t0 = Instant::now();
+        let out = run_ordered(&jobs, &o, &stop, compute, &mut sink).unwrap();
+        let waited = t0.elapsed();
+        assert!(waited < Duration::from_secs(2), "{waited:?}");
+        assert_eq!(
+            out,
+            Outcome::Stopped {
+                delivered: 5,
+                abandoned: 1
+            }
+        );
+        assert_eq!(got, (0..5).collect::<Vec<_>>());
     }
 
     /// An output that records whether it is dropped on the thread that made it.
