@@ -419,10 +419,22 @@ impl RootReach {
                         .rev()
                         .fold(Complex64::new(0.0, 0.0), |a, &x| a * s + x)
                 };
+                // along an edge one of Re s, Im s is fixed: e^{−τ Re s} or the rotation
+                // e^{−iτ Im s} is kept from the previous evaluation
+                let mut last =
+                    vec![(f64::NAN, 0.0, f64::NAN, Complex64::new(0.0, 0.0)); terms.len()];
                 let f = |s: Complex64| {
                     let mut v = horner(p, s);
-                    for (tau, q) in terms {
-                        v -= (-s * tau).exp() * horner(q, s);
+                    for ((tau, q), memo) in terms.iter().zip(last.iter_mut()) {
+                        if memo.0 != s.re {
+                            *memo = (s.re, (-tau * s.re).exp(), memo.2, memo.3);
+                        }
+                        if memo.2 != s.im {
+                            let (sin, cos) = (-tau * s.im).sin_cos();
+                            memo.2 = s.im;
+                            memo.3 = Complex64::new(cos, sin);
+                        }
+                        v -= memo.1 * memo.3 * horner(q, s);
                     }
                     divide(s, v)
                 };
@@ -441,9 +453,9 @@ impl RootReach {
     }
 }
 
-/// The number of zeros of `f` (a characteristic function with delays up to `tau`) in the
-/// rectangle `re.0 < Re s < re.1`, `|Im s| < im`, by the argument principle: the change of
-/// `arg f` along its boundary, in steps whose argument change stays below π/4 (halved until
+/// The number of zeros of `f` (a characteristic function with delays up to `tau`, real on the
+/// real axis) in the rectangle `re.0 < Re s < re.1`, `|Im s| < im`, by the argument
+/// principle: the change of `arg f` along its boundary (twice that along its upper half), in steps whose argument change stays below π/4 (halved until
 /// it does). `None` if that takes more than `budget` evaluations, a step shrinks below 1e-12
 /// of the side (a zero on the boundary), or the winding is not close to a non-negative
 /// integer.
@@ -455,11 +467,14 @@ fn winding(
     budget: usize,
 ) -> Option<usize> {
     use std::f64::consts::{FRAC_PI_2, FRAC_PI_8, PI};
+    // f is real on the real axis (f(s̄) = conj f(s)): the change of argument along the lower
+    // half of the boundary equals that along the upper half, so only the upper half is
+    // walked, from (re.1, 0) to (re.0, 0) counter-clockwise
     let corners = [
-        Complex64::new(re.0, -im),
-        Complex64::new(re.1, -im),
+        Complex64::new(re.1, 0.0),
         Complex64::new(re.1, im),
         Complex64::new(re.0, im),
+        Complex64::new(re.0, 0.0),
     ];
     let mut eval = |s: Complex64| {
         let v = f(s);
@@ -471,8 +486,8 @@ fn winding(
     const E2: f64 = std::f64::consts::E * std::f64::consts::E;
     let mut evals = 0usize;
     let mut total = 0.0f64;
-    for k in 0..4 {
-        let (a, b) = (corners[k], corners[(k + 1) % 4]);
+    for k in 0..3 {
+        let (a, b) = (corners[k], corners[k + 1]);
         let len = (b - a).norm();
         if len == 0.0 {
             continue;
@@ -511,7 +526,7 @@ fn winding(
             }
         }
     }
-    let winding = total / (2.0 * PI);
+    let winding = 2.0 * total / (2.0 * PI);
     let k = winding.round();
     ((winding - k).abs() < 0.1 && k >= 0.0).then_some(k as usize)
 }
