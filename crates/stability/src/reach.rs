@@ -453,6 +453,19 @@ impl RootReach {
     }
 }
 
+/// The step bound of [`winding`]: a quarter of the delay's period in `Im s` (a step over
+/// several periods of `e^{−sτ}` can turn the argument by a multiple of 2π and look like none),
+/// at most 0.5.
+fn step_max(tau: f64) -> f64 {
+    (std::f64::consts::FRAC_PI_2 / tau.max(1e-3)).min(0.5)
+}
+
+/// The fewest evaluations a count over the rectangle `re.0 < Re s < re.1`, `|Im s| < im` can
+/// take: the length of the upper half of its boundary over the largest step.
+pub(crate) fn count_cost(tau: f64, re: (f64, f64), im: f64) -> f64 {
+    (2.0 * im + (re.1 - re.0)) / step_max(tau)
+}
+
 /// The number of zeros of `f` (a characteristic function with delays up to `tau`, real on the
 /// real axis) in the rectangle `re.0 < Re s < re.1`, `|Im s| < im`, by the argument
 /// principle: the change of `arg f` along its boundary (twice that along its upper half), in steps whose argument change stays below π/4 (halved until
@@ -466,7 +479,7 @@ fn winding(
     im: f64,
     budget: usize,
 ) -> Option<usize> {
-    use std::f64::consts::{FRAC_PI_2, FRAC_PI_8, PI};
+    use std::f64::consts::{FRAC_PI_8, PI};
     // f is real on the real axis (f(s̄) = conj f(s)): the change of argument along the lower
     // half of the boundary equals that along the upper half, so only the upper half is
     // walked, from (re.1, 0) to (re.0, 0) counter-clockwise
@@ -480,9 +493,7 @@ fn winding(
         let v = f(s);
         (v.re.is_finite() && v.im.is_finite() && v != Complex64::new(0.0, 0.0)).then_some(v)
     };
-    // steps of at most a quarter of the delay's period in Im s (a step over several periods
-    // of e^{−sτ} can turn the argument by a multiple of 2π and look like none)
-    let h_max = (FRAC_PI_2 / tau.max(1e-3)).min(0.5);
+    let h_max = step_max(tau);
     const E2: f64 = std::f64::consts::E * std::f64::consts::E;
     let mut evals = 0usize;
     let mut total = 0.0f64;

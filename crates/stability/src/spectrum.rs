@@ -772,16 +772,24 @@ pub fn rightmost_roots_with(
     }
 }
 
-/// Evaluations of `det Δ` the root count of [`unresolved_reach`] may spend (about a
-/// millisecond); beyond it the count is not made.
-const COUNT_BUDGET: usize = 20_000;
+/// Largest count of [`unresolved_reach`] made, in evaluations of `det Δ` its contour needs at
+/// the least ([`crate::reach::count_cost`]; about 10 µs): beyond it the line moves to the
+/// rightmost root, or the check is not made. Where the last root lies far left of the delay's
+/// scale the bound grows like `e^{−c τ}` and so does the contour (a box of |s| ≤ 100 for
+/// `Re s ≥ −20` at τ = 0.5), for a check of a root that no one reads for stability.
+const COUNT_EVALS_MAX: f64 = 150.0;
+
+/// Evaluations a count may spend before it gives up (a contour that passes close to roots
+/// halves its steps there).
+const COUNT_BUDGET: usize = 1_200;
 
 /// The `N` whose resolved disc reaches every root right of the reported ones, if such a root
 /// may lie outside the disc of `n` ([`RootReach`]) and the argument principle counts roots
 /// there other than the reported ones; `None` when the reported roots are complete. The line
 /// is put just left of the last reported root (which certifies them all), or, where the
-/// bound for that line asks more than `max_nodes`, just left of the rightmost one. No check
-/// is made where the bound, the count (beyond [`COUNT_BUDGET`]) or that `N` is out of reach.
+/// bound for that line asks more than `max_nodes` or a count costlier than
+/// [`COUNT_EVALS_MAX`], just left of the rightmost one. No check is made where the bound, the
+/// count or that `N` is out of reach for both.
 fn unresolved_reach(
     dde: &LinearDde,
     out: &Spectrum,
@@ -799,7 +807,10 @@ fn unresolved_reach(
         // 5 % for the rounding of the eigenvectors behind the bound
         let radius = 1.05 * reach.beyond(c, disc / 1.05)?;
         let m = (radius * tau / opts.resolution).ceil();
-        if m.is_nan() || m > opts.max_nodes as f64 {
+        if m.is_nan()
+            || m > opts.max_nodes as f64
+            || crate::reach::count_cost(tau, (c, radius), radius) > COUNT_EVALS_MAX
+        {
             continue;
         }
         // the roots right of the line other than the reported ones
