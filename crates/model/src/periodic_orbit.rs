@@ -289,10 +289,9 @@ impl PeriodicOrbitOptions {
 }
 
 /// Largest `trivial_defect` (`|μ_trivial − 1|`) at which the Floquet multipliers still decide
-/// stability. Beyond it a multiplier would have to leave the circle by more than
-/// `10 · trivial_defect = 1` to count as unstable: the discretisation does not resolve the
-/// monodromy (a coarse mesh on a layer of a stick–slip or canard-like orbit), and the
-/// stability of the orbit is unknown.
+/// stability. Beyond it the trivial multiplier, exactly 1 for the orbit, is off by more than a
+/// tenth: the discretisation does not resolve the monodromy (a coarse mesh on a layer of a
+/// stick–slip or canard-like orbit), and the stability of the orbit is unknown.
 pub const TRIVIAL_DEFECT_MAX: f64 = 0.1;
 
 /// One summarised branch point.

@@ -56,8 +56,11 @@ pub struct Floquet {
     pub trivial_defect: f64,
     /// The nontrivial multiplier of largest modulus (`0` if there is none).
     pub dominant: Complex64,
-    /// Nontrivial multipliers with `|μ| > 1 + threshold`, `threshold = max(10 · trivial_defect,
-    /// 1e-9)`.
+    /// Nontrivial multipliers with `|μ| > 1 + threshold`, `threshold = max(trivial_defect,
+    /// 1e-9)`: a multiplier closer to the circle than the trivial one's own error is not
+    /// counted. (Ten times that error would count as stable the stick–slip orbits of the smoke
+    /// config at L = 20 whose dominant multiplier lies 1.1–6.4 % outside the circle; at
+    /// L = 160 every one of them is unstable.)
     pub n_unstable: usize,
 }
 
@@ -156,7 +159,7 @@ fn classify(mut mu: Vec<Complex64>) -> Option<Floquet> {
         .min_by(|&a, &b| (mu[a] - one).norm().total_cmp(&(mu[b] - one).norm()))
         .unwrap_or(0);
     let trivial_defect = (mu[trivial] - one).norm();
-    let threshold = (10.0 * trivial_defect).max(1e-9);
+    let threshold = trivial_defect.max(1e-9);
     let mut f = Floquet {
         dominant: Complex64::new(0.0, 0.0),
         n_unstable: 0,
@@ -622,4 +625,36 @@ fn dense_lu(a: &mut [f64], s: usize) -> Option<Vec<usize>> {
         }
     }
     Some(perm)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn c(re: f64, im: f64) -> Complex64 {
+        Complex64::new(re, im)
+    }
+
+    #[test]
+    fn a_multiplier_outside_the_trivial_ones_error_is_unstable() {
+        // the trivial multiplier off by 2e-3 (a coarse mesh): −1.01 lies five errors outside
+        // the circle and counts (ten errors would have hidden it)
+        let f = classify(vec![
+            c(1.002, 0.0),
+            c(-1.01, 0.0),
+            c(0.3, 0.1),
+            c(0.3, -0.1),
+        ])
+        .unwrap();
+        assert!((f.trivial_defect - 2e-3).abs() < 1e-15);
+        assert_eq!((f.n_unstable, f.is_stable()), (1, false));
+        assert_eq!(f.dominant, c(-1.01, 0.0));
+        // the trivial one is the multiplier closest to 1; 0.998 is inside the circle
+        let g = classify(vec![c(0.998, 0.0), c(1.001, 0.0), c(0.5, 0.0)]).unwrap();
+        assert_eq!(g.multipliers[g.trivial], c(1.001, 0.0));
+        assert_eq!((g.n_unstable, g.is_stable()), (0, true));
+        // an accurate trivial multiplier: anything beyond 1e-9 outside counts
+        let h = classify(vec![c(1.0, 0.0), c(1.0 + 1e-7, 0.0), c(0.2, 0.0)]).unwrap();
+        assert_eq!(h.n_unstable, 1);
+    }
 }
