@@ -746,7 +746,9 @@ mod tests {
             let Outcome::Stopped { delivered, .. } = out else {
                 panic!("not stopped: {out:?}");
             };
-            assert!((41..80).contains(&delivered), "delivered {delivered}");
+            // the consumer's chunk beside the one with job 40 stops between jobs as well, so
+            // the prefix may end a little before 40 (but not before the lookahead's reach)
+            assert!((40 - 16..80).contains(&delivered), "delivered {delivered}");
             assert_eq!(got, (0..delivered).collect::<Vec<_>>());
         }
     }
