@@ -54,7 +54,8 @@ pub struct Floquet {
     pub trivial: usize,
     /// `|μ_trivial − 1|`: a measure of the discretisation error.
     pub trivial_defect: f64,
-    /// The nontrivial multiplier of largest modulus (`0` if there is none).
+    /// The nontrivial multiplier of largest modulus; NaN where none was computed (every
+    /// nontrivial multiplier lies inside [`ARNOLDI_RADIUS`], which Arnoldi does not resolve).
     pub dominant: Complex64,
     /// Nontrivial multipliers with `|μ| > 1 + threshold`, `threshold = max(trivial_defect,
     /// 1e-9)`: a multiplier closer to the circle than the trivial one's own error is not
@@ -167,7 +168,10 @@ fn classify(mut mu: Vec<Complex64>) -> Option<Floquet> {
         trivial,
         trivial_defect,
     };
-    let dominant = f.nontrivial().next().unwrap_or(Complex64::new(0.0, 0.0));
+    let dominant = f
+        .nontrivial()
+        .next()
+        .unwrap_or(Complex64::new(f64::NAN, f64::NAN));
     let n_unstable = f
         .nontrivial()
         .filter(|m| m.norm() > 1.0 + threshold)

@@ -425,7 +425,9 @@ impl Settings {
 /// not computed (both null), or a trivial multiplier further than [`TRIVIAL_DEFECT_MAX`]
 /// from 1 (both null, and a message that says so).
 fn stability_cells(s: &OrbitSummary) -> (Option<u32>, Option<bool>, Option<String>) {
-    if !s.mu.re.is_finite() {
+    // the trivial multiplier is there whenever the multipliers were computed (the dominant
+    // one may not be: all inside the Arnoldi radius)
+    if !s.trivial_defect.is_finite() {
         return (None, None, None);
     }
     if s.trivial_defect.is_nan() || s.trivial_defect > TRIVIAL_DEFECT_MAX {
@@ -781,6 +783,8 @@ mod tests {
         assert_eq!((n, st), (None, None));
         assert!(msg.is_some_and(|m| m.contains("1.850e2") && m.contains("intervals")));
         assert_eq!(stability_cells(&summary(f64::NAN, f64::NAN)), (None, None, None));
+        // every nontrivial multiplier inside the Arnoldi radius: no dominant one, but stable
+        assert_eq!(stability_cells(&summary(1e-7, f64::NAN)), (Some(0), Some(true), None));
     }
 
     #[test]
