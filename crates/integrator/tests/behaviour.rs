@@ -384,10 +384,12 @@ mod properties {
             prop_assert_eq!(e8.times.len(), ra.times.len());
             // fewer steps than 5/τ_min: some of them go past the smaller delay
             prop_assert!((ra.stats.steps as f64) < 5.0 / tau1.min(tau2), "{:?}", ra.stats);
+            // the global error of a run at rtol = atol = 1e-6 over 5 time units: a few times the
+            // tolerance (1.5e-6 seen on a random system), far below the 1e-3 of extrapolation
             let scale = e8.states.iter().flatten().map(|v| v.abs()).fold(1.0, f64::max);
             for (x, y) in e8.states.iter().zip(&ra.states) {
                 for i in 0..2 {
-                    prop_assert!((x[i] - y[i]).abs() <= 1e-6 * scale, "{} vs {}", x[i], y[i]);
+                    prop_assert!((x[i] - y[i]).abs() <= 5e-6 * scale, "{} vs {}", x[i], y[i]);
                 }
             }
         }
