@@ -114,6 +114,80 @@ struct PerN {
     end_abs: Vec<f64>,
 }
 
+/// The Faddeev–LeVerrier recursion on a `d × d` matrix `A`: `B_0 = I`,
+/// `c_k = −tr(A B_{k−1})/k`, `B_k = A B_{k−1} + c_k I`, so that
+/// `det(wI − A) = w^d + Σ_k c_k w^{d−k}` and `adj(wI − A) = Σ_{i<d} B_i w^{d−1−i}`; every
+/// value also by the same program on absolute values (the rounding-error bounds). Only row
+/// `j` of each `B_i` is kept (the delayed component's).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Adjugate {
+    b: Vec<f64>,
+    b_abs: Vec<f64>,
+    ab: Vec<f64>,
+    ab_abs: Vec<f64>,
+    /// Row `j` of `B_i` at `i·d`.
+    pub(crate) rows: Vec<f64>,
+    pub(crate) rows_abs: Vec<f64>,
+    /// `1, c_1, …, c_d`: `det(wI − A)`, highest power first.
+    pub(crate) p: Vec<f64>,
+    pub(crate) p_abs: Vec<f64>,
+}
+
+impl Adjugate {
+    /// The recursion on the row-major `a`, keeping rows `j`.
+    pub(crate) fn compute(&mut self, a: &[f64], d: usize, j: usize) {
+        for v in [&mut self.b, &mut self.b_abs, &mut self.ab, &mut self.ab_abs] {
+            v.resize(d * d, 0.0);
+        }
+        self.rows.resize(d * d, 0.0);
+        self.rows_abs.resize(d * d, 0.0);
+        self.p.resize(d + 1, 0.0);
+        self.p_abs.resize(d + 1, 0.0);
+        self.b.fill(0.0);
+        self.b_abs.fill(0.0);
+        for i in 0..d {
+            self.b[i * d + i] = 1.0;
+            self.b_abs[i * d + i] = 1.0;
+        }
+        self.p[0] = 1.0;
+        self.p_abs[0] = 1.0;
+        for k in 1..=d {
+            // row j of B_{k−1}
+            let r = (k - 1) * d;
+            self.rows[r..r + d].copy_from_slice(&self.b[j * d..j * d + d]);
+            self.rows_abs[r..r + d].copy_from_slice(&self.b_abs[j * d..j * d + d]);
+            for i in 0..d {
+                for l in 0..d {
+                    let (mut v, mut va) = (0.0, 0.0);
+                    for m in 0..d {
+                        v += a[i * d + m] * self.b[m * d + l];
+                        va += a[i * d + m].abs() * self.b_abs[m * d + l];
+                    }
+                    self.ab[i * d + l] = v;
+                    self.ab_abs[i * d + l] = va;
+                }
+            }
+            let (mut tr, mut tra) = (0.0, 0.0);
+            for i in 0..d {
+                tr += self.ab[i * d + i];
+                tra += self.ab_abs[i * d + i];
+            }
+            let c = -tr / k as f64;
+            let ca = tra / k as f64;
+            self.p[k] = c;
+            self.p_abs[k] = ca;
+            if k < d {
+                self.b.copy_from_slice(&self.ab);
+                self.b_abs.copy_from_slice(&self.ab_abs);
+                for i in 0..d {
+                    self.b[i * d + i] += c;
+                    self.b_abs[i * d + i] += ca;
+                }
+            }
+        }
+    }
+}
+
 /// Scratch and result of [`CharPoly::build`].
 #[derive(Clone, Debug, Default)]
 pub(crate) struct CharPoly {
@@ -126,15 +200,9 @@ pub(crate) struct CharPoly {
     end_abs: Vec<f64>,
     nk: Vec<f64>,
     nk_abs: Vec<f64>,
-    b: Vec<f64>,
-    b_abs: Vec<f64>,
-    ab: Vec<f64>,
-    ab_abs: Vec<f64>,
     at: Vec<f64>,
-    adj_rows: Vec<f64>,
-    adj_rows_abs: Vec<f64>,
-    ptil: Vec<f64>,
-    ptil_abs: Vec<f64>,
+    /// `p̃ = det(wI − Ã)` and the rows `j` of `adj(wI − Ã)`.
+    adj: Adjugate,
     u: Vec<f64>,
     u_abs: Vec<f64>,
     /// `ũ_k` of every delay term, `d` coefficients each.
@@ -294,70 +362,20 @@ impl CharPoly {
         }
         self.nk.resize(n + 1, 0.0);
         self.nk_abs.resize(n + 1, 0.0);
-        // Faddeev–LeVerrier on Ã = (τ/2) A_0: B_0 = I, c_k = −tr(Ã B_{k−1})/k, B_k = Ã B_{k−1} + c_k I.
+        // Faddeev–LeVerrier on Ã = (τ/2) A_0
         let s = self.scale;
         self.at.resize(d * d, 0.0);
         for (x, &a) in self.at.iter_mut().zip(dde.a0().as_slice()) {
             *x = s * a;
         }
-        for v in [&mut self.b, &mut self.b_abs, &mut self.ab, &mut self.ab_abs] {
-            v.resize(d * d, 0.0);
-        }
-        self.adj_rows.resize(d * d, 0.0);
-        self.adj_rows_abs.resize(d * d, 0.0);
-        self.ptil.resize(d + 1, 0.0);
-        self.ptil_abs.resize(d + 1, 0.0);
-        self.b.fill(0.0);
-        self.b_abs.fill(0.0);
-        for i in 0..d {
-            self.b[i * d + i] = 1.0;
-            self.b_abs[i * d + i] = 1.0;
-        }
-        self.ptil[0] = 1.0;
-        self.ptil_abs[0] = 1.0;
-        for k in 1..=d {
-            // row j of B_{k−1} (adj(wI − Ã) = Σ_{i<d} B_i w^{d−1−i})
-            let r = (k - 1) * d;
-            self.adj_rows[r..r + d].copy_from_slice(&self.b[j * d..j * d + d]);
-            self.adj_rows_abs[r..r + d].copy_from_slice(&self.b_abs[j * d..j * d + d]);
-            for i in 0..d {
-                for l in 0..d {
-                    let (mut v, mut va) = (0.0, 0.0);
-                    for m in 0..d {
-                        v += self.at[i * d + m] * self.b[m * d + l];
-                        va += self.at[i * d + m].abs() * self.b_abs[m * d + l];
-                    }
-                    self.ab[i * d + l] = v;
-                    self.ab_abs[i * d + l] = va;
-                }
-            }
-            let (mut tr, mut tra) = (0.0, 0.0);
-            for i in 0..d {
-                tr += self.ab[i * d + i];
-                tra += self.ab_abs[i * d + i];
-            }
-            let c = -tr / k as f64;
-            let ca = tra / k as f64;
-            self.ptil[k] = c;
-            self.ptil_abs[k] = ca;
-            if k < d {
-                for i in 0..d * d {
-                    self.b[i] = self.ab[i];
-                    self.b_abs[i] = self.ab_abs[i];
-                }
-                for i in 0..d {
-                    self.b[i * d + i] += c;
-                    self.b_abs[i * d + i] += ca;
-                }
-            }
-        }
+        self.adj.compute(&self.at, d, j);
         let deg = d + n;
         self.coef.clear();
         self.coef.resize(deg + 1, 0.0);
         self.bound.clear();
         self.bound.resize(deg + 1, 0.0);
         // p̃ δ
-        for (a, (&p, &pa)) in self.ptil.iter().zip(&self.ptil_abs).enumerate() {
+        for (a, (&p, &pa)) in self.adj.p.iter().zip(&self.adj.p_abs).enumerate() {
             for (b, (&q, &qa)) in self.delta.iter().zip(&self.delta_abs).enumerate() {
                 self.coef[a + b] += p * q;
                 self.bound[a + b] += pa * qa;
@@ -373,8 +391,8 @@ impl CharPoly {
                 let (mut v, mut va) = (0.0, 0.0);
                 for m in 0..d {
                     let a = s * term.a.get(m, j);
-                    v += self.adj_rows[i * d + m] * a;
-                    va += self.adj_rows_abs[i * d + m] * a.abs();
+                    v += self.adj.rows[i * d + m] * a;
+                    va += self.adj.rows_abs[i * d + m] * a.abs();
                 }
                 self.u[i] = v;
                 self.u_abs[i] = va;
@@ -415,9 +433,9 @@ impl CharPoly {
             }
             (p, dp)
         };
-        let (mut f, dp) = horner(&self.ptil);
+        let (mut f, dp) = horner(&self.adj.p);
         let mut df = dp * self.scale;
-        let d = self.ptil.len() - 1;
+        let d = self.adj.p.len() - 1;
         for (term, u) in dde.terms().iter().zip(self.u_terms.chunks_exact(d)) {
             let e = (-s * term.tau).exp();
             let (uw, duw) = horner(u);
@@ -429,7 +447,8 @@ impl CharPoly {
 
     /// `(τ/2)^{−d}`: [`CharPoly::det`] times this is `det Δ`.
     pub(crate) fn det_factor(&self) -> f64 {
-        self.scale.powi(-(self.ptil.len().saturating_sub(1) as i32))
+        self.scale
+            .powi(-(self.adj.p.len().saturating_sub(1) as i32))
     }
 
     /// Degree of the last built polynomial.

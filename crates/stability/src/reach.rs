@@ -7,7 +7,8 @@
 //! with `R`.
 //!
 //! * One delayed component `j` (`A_k = a_k e_jᵀ`, LuGre's delayed position): by the matrix
-//!   determinant lemma `det Δ(s) = p(s) − Σ_k e^{−s τ_k} q_k(s)` with `p(s) = det(sI − A_0)
+//!   determinant lemma (as in [`crate::charpoly`]) `det Δ(s) = p(s) − Σ_k e^{−s τ_k} q_k(s)`
+//!   with `p(s) = det(sI − A_0)
 //!   = Π_i (s − λ_i)` and `q_k(s) = p(s) e_jᵀ (sI − A_0)⁻¹ a_k = Σ_i w_ik Π_{l≠i} (s − λ_l)`,
 //!   `w_ik = (e_jᵀ v_i)(V⁻¹ a_k)_i`. A root satisfies `|p(s)| ≤ Σ_k e^{−c τ_k} |q_k(s)|`, so
 //!   `Π_i δ_i(R) ≤ num(R) = Σ_k e^{−c τ_k} Σ_m |q_km| R^m`. Both sides grow with `R`, so on
@@ -200,41 +201,24 @@ fn last_true(from: f64, holds: impl Fn(f64) -> bool) -> f64 {
 }
 
 /// The coefficients of `p(s) = det(sI − A_0)` and, per delay, of `q_k(s) = e_jᵀ adj(sI − A_0)
-/// a_k` for one delayed component `j`, ascending, by the Faddeev–LeVerrier recurrence:
-/// `adj(sI − A) = Σ_{m<d} s^{d−1−m} B_m`, `B_0 = I`, `B_m = A B_{m−1} + c_m I`,
-/// `c_m = −tr(A B_{m−1})/m`, `p(s) = s^d + Σ_m c_m s^{d−m}`.
+/// a_k` for one delayed component `j`, ascending, by the Faddeev–LeVerrier recursion
+/// ([`crate::charpoly::Adjugate`]).
 fn adjugate_terms(dde: &LinearDde, j: usize) -> (Vec<f64>, Vec<(f64, Vec<f64>)>) {
     let d = dde.dim();
-    let a = dde.a0().as_slice();
-    let mut b = vec![0.0; d * d];
-    (0..d).for_each(|i| b[i * d + i] = 1.0);
-    let mut ab = vec![0.0; d * d];
-    let mut p = vec![0.0; d + 1];
-    p[d] = 1.0;
-    // rows j of B_0 … B_{d−1}
-    let mut rows = vec![0.0; d * d];
-    for m in 0..d {
-        rows[m * d..(m + 1) * d].copy_from_slice(&b[j * d..(j + 1) * d]);
-        for r in 0..d {
-            for c in 0..d {
-                ab[r * d + c] = (0..d).map(|k| a[r * d + k] * b[k * d + c]).sum();
-            }
-        }
-        let trace: f64 = (0..d).map(|i| ab[i * d + i]).sum();
-        let cm = -trace / (m + 1) as f64;
-        p[d - 1 - m] = cm;
-        b.copy_from_slice(&ab);
-        (0..d).for_each(|i| b[i * d + i] += cm);
-    }
+    let mut adj = crate::charpoly::Adjugate::default();
+    adj.compute(dde.a0().as_slice(), d, j);
+    let p = adj.p.iter().rev().copied().collect();
     let q = dde
         .terms()
         .iter()
         .map(|t| {
-            // the coefficient of s^{d−1−m} is e_jᵀ B_m a_k
+            // the coefficient of s^{d−1−i} is e_jᵀ B_i a_k
             let q = (0..d)
                 .map(|e| {
-                    let m = d - 1 - e;
-                    (0..d).map(|k| rows[m * d + k] * t.a.get(k, j)).sum::<f64>()
+                    let i = d - 1 - e;
+                    (0..d)
+                        .map(|k| adj.rows[i * d + k] * t.a.get(k, j))
+                        .sum::<f64>()
                 })
                 .collect();
             (t.tau, q)
